@@ -1,0 +1,277 @@
+"""The one configuration object of the design.
+
+Every unit of ``hdl/``, the golden model of ``sim/`` and the generators of ``gen/`` read their
+parameters from a :class:`HarmonicConfig`; nothing else decides an array size, a precision,
+a memory layout or a cycle count.
+
+Memory layout (see ``docs/architecture.md``)
+-------------------------------------------
+Block ``b`` of the environment owns the words ``b * (pmax + 1) .. b * (pmax + 1) + pmax`` of
+every cluster RAM. Bit ``a`` (``0 <= a < pmax``) of a node's *stored word* ``W`` sits at word
+``base + a``; the constant flag sits at word ``base + pmax``. Values are stored MSB-aligned: a
+value ``v`` at precision ``p`` is ``W = v << (pmax - p)``, so raising the precision needs no
+data movement. A constant node's value is its *Sat* bit repeated, and its Sat bit is the top
+value bit (word ``base + pmax - 1``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+__all__ = [
+    "HarmonicConfig",
+    "RAM_DEPTH",
+    "RAM_WIDTH",
+    "MIN_PRECISION",
+    "DEFAULT_LEVELS",
+    "CLOCK_MHZ",
+    "EVENT_LATENCY",
+    "arithmetic_schedule",
+]
+
+#: Depth of one block RAM (Virtex-4 RAMB16 as 1024 x 18).
+RAM_DEPTH = 1024
+#: Width of one block RAM word: one bit per node of a cluster.
+RAM_WIDTH = 18
+#: Smallest precision the bit-serial pipeline handles (the next iteration reads bit 0 while
+#: the last bits of the current one are still being written).
+MIN_PRECISION = 4
+#: Number of levels T of the default arithmetic precision schedule (paper, 3.2.3).
+DEFAULT_LEVELS = 8
+#: Bits the decision module keeps of each neighbour difference after normalisation.
+DECISION_BITS = 15
+#: Fractional bits of the robot's fixed-point (x, y) cell coordinates.
+POSITION_FRACTION = 8
+#: Target clock of the design in MHz (paper: 150 MHz on the XC4VLX160-12); the UCF PERIOD
+#: constraint of ``gen/ise.py`` and the fmax target of ``gen/timing.py`` come from it.
+CLOCK_MHZ = 150
+#: An event accepted by the host interface when the cycle counter reads c is seen by the
+#: control from cycle c + EVENT_LATENCY on (it crosses the event FIFO).
+EVENT_LATENCY = 1
+
+
+def arithmetic_schedule(pmax: int, levels: int = DEFAULT_LEVELS,
+                        minimum: int = MIN_PRECISION) -> tuple[int, ...]:
+    """The paper's arithmetic schedule ``p_i = i * pmax / T``, rounded up.
+
+    Parameters
+    ----------
+    pmax : int
+        Final precision in bits.
+    levels : int
+        Number of levels ``T``.
+    minimum : int
+        Precisions below this are raised to it; duplicate levels are dropped.
+
+    Returns
+    -------
+    tuple of int
+        Strictly increasing precisions ending at ``pmax``.
+    """
+    if pmax < minimum:
+        raise ValueError(f"pmax {pmax} is below the minimum precision {minimum}")
+    if levels < 1:
+        raise ValueError(f"levels must be at least 1, not {levels}")
+    out: list[int] = []
+    for i in range(1, levels + 1):
+        p = max(minimum, math.ceil(i * pmax / levels))
+        if not out or p > out[-1]:
+            out.append(p)
+    return tuple(out)
+
+
+def _shape(value, what: str) -> tuple[int, int]:
+    try:
+        rows, cols = (int(v) for v in value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{what} must be a (rows, cols) pair of integers, not {value!r}") from None
+    if rows < 1 or cols < 1:
+        raise ValueError(f"{what} must be positive, not {rows}x{cols}")
+    return rows, cols
+
+
+@dataclass(frozen=True)
+class HarmonicConfig:
+    """Parameters of one harmonic-control design.
+
+    Parameters
+    ----------
+    array : (int, int)
+        Rows and columns of node modules in the physical array; this is the block shape.
+    cluster : (int, int)
+        Rows and columns of the nodes that share one block RAM (at most 18 nodes).
+    blocks : (int, int)
+        Rows and columns of blocks the environment is split into.
+    pmax : int
+        Largest precision in bits; every block takes ``pmax + 1`` words of each RAM.
+    schedule : tuple of int, optional
+        Increasing precisions of the run; default :func:`arithmetic_schedule` of ``pmax``.
+    iters : int
+        Iterations ``I`` per block visit at most (fewer when the block is stable).
+    hardware : bool
+        Check that the configuration fits the block RAMs. ``False`` allows golden-model
+        studies beyond the hardware (e.g. 4096-bit precision).
+    """
+
+    array: tuple[int, int] = (66, 72)
+    cluster: tuple[int, int] = (3, 6)
+    blocks: tuple[int, int] = (2, 2)
+    pmax: int = 255
+    schedule: tuple[int, ...] = field(default=None)  # type: ignore[assignment]
+    iters: int = 6
+    hardware: bool = True
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "array", _shape(self.array, "array"))
+        set_(self, "cluster", _shape(self.cluster, "cluster"))
+        set_(self, "blocks", _shape(self.blocks, "blocks"))
+        if not isinstance(self.pmax, int) or isinstance(self.pmax, bool):
+            raise TypeError(f"pmax must be an integer, not {self.pmax!r}")
+        if not isinstance(self.iters, int) or self.iters < 1:
+            raise ValueError(f"iters must be a positive integer, not {self.iters!r}")
+        if self.pmax < MIN_PRECISION:
+            raise ValueError(f"pmax {self.pmax} is below the minimum precision {MIN_PRECISION}")
+        if self.schedule is None:
+            set_(self, "schedule", arithmetic_schedule(self.pmax))
+        else:
+            set_(self, "schedule", tuple(int(p) for p in self.schedule))
+        sched = self.schedule
+        if not sched:
+            raise ValueError("schedule is empty")
+        if any(b <= a for a, b in zip(sched, sched[1:])):
+            raise ValueError(f"schedule {','.join(map(str, sched))} is not strictly increasing")
+        if sched[0] < MIN_PRECISION:
+            raise ValueError(f"schedule starts at {sched[0]} bits, below the minimum "
+                             f"precision {MIN_PRECISION}")
+        if sched[-1] > self.pmax:
+            raise ValueError(f"schedule reaches {sched[-1]} bits, above pmax {self.pmax}")
+        (ar, ac), (cr, cc) = self.array, self.cluster
+        if ar % cr or ac % cc:
+            raise ValueError(f"array {ar}x{ac} is not a multiple of the cluster {cr}x{cc}")
+        if self.hardware:
+            if cr * cc > RAM_WIDTH:
+                raise ValueError(f"cluster {cr}x{cc} has {cr * cc} nodes, more than the "
+                                 f"{RAM_WIDTH} bits of a block RAM word")
+            if self.n_blocks * self.words_per_block > RAM_DEPTH:
+                raise ValueError(
+                    f"blocks*(pmax+1) = {self.n_blocks}*{self.words_per_block} = "
+                    f"{self.n_blocks * self.words_per_block} > {RAM_DEPTH} words of a block RAM")
+
+    # -- shapes ---------------------------------------------------------------------------
+    @property
+    def rows(self) -> int:
+        """Rows of nodes in the array (block height)."""
+        return self.array[0]
+
+    @property
+    def cols(self) -> int:
+        """Columns of nodes in the array (block width)."""
+        return self.array[1]
+
+    @property
+    def cluster_grid(self) -> tuple[int, int]:
+        """Rows and columns of clusters in the array."""
+        return self.array[0] // self.cluster[0], self.array[1] // self.cluster[1]
+
+    @property
+    def n_clusters(self) -> int:
+        return self.cluster_grid[0] * self.cluster_grid[1]
+
+    @property
+    def cluster_nodes(self) -> int:
+        """Nodes per cluster, i.e. used bits of each RAM word."""
+        return self.cluster[0] * self.cluster[1]
+
+    @property
+    def n_blocks(self) -> int:
+        return self.blocks[0] * self.blocks[1]
+
+    @property
+    def env_shape(self) -> tuple[int, int]:
+        """Rows and columns of the whole environment (blocks times array)."""
+        return self.blocks[0] * self.array[0], self.blocks[1] * self.array[1]
+
+    @property
+    def border_nodes(self) -> int:
+        """Border node modules around the array: ``2 * (rows + cols)``."""
+        return 2 * (self.rows + self.cols)
+
+    # -- memory layout --------------------------------------------------------------------
+    @property
+    def words_per_block(self) -> int:
+        return self.pmax + 1
+
+    def block_base(self, block: int) -> int:
+        """First RAM word of ``block``."""
+        if not 0 <= block < self.n_blocks:
+            raise ValueError(f"block {block} out of range 0..{self.n_blocks - 1}")
+        return block * self.words_per_block
+
+    def value_address(self, precision: int, bit: int) -> int:
+        """Offset in a block of bit ``bit`` (LSB = 0) of a value at ``precision``."""
+        return self.pmax - precision + bit
+
+    @property
+    def flag_address(self) -> int:
+        """Offset in a block of the constant-flag word."""
+        return self.pmax
+
+    @property
+    def sat_address(self) -> int:
+        """Offset in a block of the word that holds a constant node's Sat bit."""
+        return self.pmax - 1
+
+    @property
+    def address_width(self) -> int:
+        return (RAM_DEPTH - 1).bit_length()
+
+    @property
+    def precision_width(self) -> int:
+        return self.pmax.bit_length()
+
+    # -- cycle model ----------------------------------------------------------------------
+    # The control unit of hdl/ spends exactly these cycles; the golden model adds them up.
+    def iteration_cycles(self, precision: int) -> int:
+        """Cycles of one iteration: p + 2 (serial sum, divide by 4 = write 2 cycles late)."""
+        return precision + 2
+
+    #: Cycles to enter a block: read the flag word and the Sat word (RAM latency included).
+    BLOCK_ENTER_CYCLES = 3
+    #: Cycles at the end of a sweep (Early/Cvg decision).
+    SWEEP_END_CYCLES = 1
+    #: Cycles to change precision level.
+    LEVEL_CYCLES = 1
+
+    def clear_cycles(self) -> int:
+        """Cycles of the clear pass (free nodes to 0, borders to 0) for all blocks."""
+        return self.n_blocks * (self.pmax + 3)
+
+    def event_cycles(self) -> int:
+        """Cycles to apply one goal/obstacle event (read-modify-write of a node's words)."""
+        return self.pmax + 3
+
+    # -- reporting ------------------------------------------------------------------------
+    def as_dict(self) -> dict:
+        """JSON-serialisable view, as written to ``report.json`` and ``summary.json``."""
+        return {
+            "array": list(self.array),
+            "cluster": list(self.cluster),
+            "blocks": list(self.blocks),
+            "pmax": self.pmax,
+            "schedule": list(self.schedule),
+            "iters": self.iters,
+            "cluster_grid": list(self.cluster_grid),
+            "clusters": self.n_clusters,
+            "border_nodes": self.border_nodes,
+            "environment": list(self.env_shape),
+            "nodes": self.env_shape[0] * self.env_shape[1],
+            "words_per_block": self.words_per_block,
+        }
+
+    def describe(self) -> str:
+        return (f"array {self.rows}x{self.cols} ({self.cluster_grid[0]}x{self.cluster_grid[1]} "
+                f"clusters of {self.cluster[0]}x{self.cluster[1]}), blocks "
+                f"{self.blocks[0]}x{self.blocks[1]}, pmax {self.pmax}, schedule "
+                f"{','.join(map(str, self.schedule))}, I={self.iters}")

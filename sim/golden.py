@@ -1,0 +1,465 @@
+"""Bit-exact golden model of the harmonic-control hardware.
+
+The model replays exactly what the control unit of ``hdl/`` does (``docs/architecture.md``):
+the environment split into blocks of the array's shape, up to ``I`` iterations per block
+visit with early stop, sweeps until no block changes, the stuck-node check, the precision
+schedule, border storage that holds the other blocks' edges *as last written*, dynamic
+goal/obstacle events with the rising/falling rule, and the cycle count of every step.
+
+Values are exact integers of any precision (:mod:`sim.bignum`); everything is whole-array
+numpy, with Python loops only over blocks, iterations and digits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Iterable
+
+import numpy as np
+from scipy import ndimage
+
+from hdl.params import EVENT_LATENCY, HarmonicConfig
+from sim import bignum
+
+__all__ = [
+    "Event",
+    "EVENT_KINDS",
+    "RAISING",
+    "Problem",
+    "prepare",
+    "GoldenModel",
+    "Result",
+    "block_iteration",
+    "jacobi",
+    "stuck_mask",
+]
+
+#: Host commands that change a node while the array runs.
+EVENT_KINDS = ("set_goal", "clear_goal", "set_obstacle", "clear_obstacle")
+#: Commands that can only raise the update (the others can only lower it).
+RAISING = frozenset({"set_goal", "clear_obstacle"})
+
+_NEIGHBOURS = ((-1, 0), (1, 0), (0, 1), (0, -1))  # N, S, E, W as (drow, dcol)
+
+
+@dataclass(frozen=True)
+class Event:
+    """A goal/obstacle change at node ``(x, y)`` accepted by the host interface at ``cycle``."""
+
+    cycle: int
+    kind: str
+    x: int
+    y: int
+
+    def __post_init__(self):
+        if self.kind not in EVENT_KINDS:
+            raise ValueError(f"unknown event kind {self.kind!r}; expected one of "
+                             f"{', '.join(EVENT_KINDS)}")
+
+    @property
+    def raising(self) -> bool:
+        return self.kind in RAISING
+
+
+# -- the update, on a plain grid (outside = obstacle) -----------------------------------------
+def _padded(digits: np.ndarray) -> np.ndarray:
+    return np.pad(digits, ((0, 0), (1, 1), (1, 1)))
+
+
+def _update(padded: np.ndarray, const: np.ndarray, const_value: np.ndarray, precision: int):
+    """Jacobi update of the interior of ``padded`` (halo included), constants kept."""
+    new = bignum.sum4_shr2(padded[:, :-2, 1:-1], padded[:, 2:, 1:-1],
+                           padded[:, 1:-1, 2:], padded[:, 1:-1, :-2], precision)
+    return np.where(const[None], const_value, new)
+
+
+def _stuck(padded: np.ndarray, const: np.ndarray) -> np.ndarray:
+    """Free nodes with no strictly greater 4-neighbour, on the values of ``padded``."""
+    centre = padded[:, 1:-1, 1:-1]
+    higher = (bignum.greater(padded[:, :-2, 1:-1], centre)
+              | bignum.greater(padded[:, 2:, 1:-1], centre)
+              | bignum.greater(padded[:, 1:-1, 2:], centre)
+              | bignum.greater(padded[:, 1:-1, :-2], centre))
+    return ~const & ~higher
+
+
+def _const_value(sat: np.ndarray, precision: int) -> np.ndarray:
+    return np.where(sat[None], bignum.ones(precision, sat.shape), np.uint64(0))
+
+
+def stuck_mask(values: np.ndarray, const: np.ndarray, precision: int) -> np.ndarray:
+    """Stuck nodes of a whole grid given as digits (outside = obstacle)."""
+    return _stuck(_padded(values), const)
+
+
+def block_iteration(values, const, sat, precision: int):
+    """One Jacobi iteration of a single block whose outside is obstacle.
+
+    Parameters
+    ----------
+    values : ndarray of object
+        Python ints, the block's values at ``precision`` (constants hold 0 or ``2**p - 1``).
+    const, sat : ndarray of bool
+        Constant flag and Sat (goal) bit of every node.
+    precision : int
+        Bits of the values.
+
+    Returns
+    -------
+    new_values : ndarray of object
+        Values after the iteration.
+    changed : bool
+        Whether any node changed.
+    stuck : ndarray of bool
+        Stuck nodes evaluated on the *input* values (as the hardware's LSB-first comparator
+        does during the pass).
+    """
+    const = np.asarray(const, dtype=bool)
+    sat = np.asarray(sat, dtype=bool)
+    digits = bignum.from_ints(values, precision)
+    padded = _padded(digits)
+    new = _update(padded, const, _const_value(sat, precision), precision)
+    changed = bool((~bignum.equal(new, digits)).any())
+    return bignum.to_ints(new), changed, _stuck(padded, const)
+
+
+def jacobi(const: np.ndarray, sat: np.ndarray, precision: int, *, start=None,
+           max_iterations: int | None = None):
+    """Plain Jacobi on the whole grid at one precision until nothing changes.
+
+    Returns
+    -------
+    values : ndarray
+        Digits of the fixed point (or of the last iterate when ``max_iterations`` stops it).
+    iterations : int
+        Iterations done, the last (unchanged) one included.
+    """
+    cv = _const_value(sat, precision)
+    v = np.where(const[None], cv, 0).astype(np.uint64) if start is None else start.copy()
+    it = 0
+    while max_iterations is None or it < max_iterations:
+        new = _update(_padded(v), const, cv, precision)
+        it += 1
+        if np.array_equal(new, v):
+            break
+        v = new
+    return v, it
+
+
+# -- loading a problem -----------------------------------------------------------------------
+@dataclass
+class Problem:
+    """A map prepared for the array: padded to the environment, constants set.
+
+    Attributes
+    ----------
+    const, sat : ndarray of bool
+        Shape of the environment (``config.env_shape``); cells beyond the map and
+        unreachable free cells are obstacles.
+    map_shape : (int, int)
+        Rows and columns of the original map.
+    unreachable : ndarray of bool
+        Free map cells with no 4-connected path to a goal (loaded as obstacles).
+    goals : list of (int, int)
+    """
+
+    const: np.ndarray
+    sat: np.ndarray
+    map_shape: tuple[int, int]
+    unreachable: np.ndarray
+    goals: list
+
+    @property
+    def free(self) -> np.ndarray:
+        return ~self.const
+
+    @property
+    def n_free(self) -> int:
+        return int((~self.const).sum())
+
+
+def prepare(free: np.ndarray, goals: Iterable[tuple[int, int]], config: HarmonicConfig) -> Problem:
+    """Pad ``free`` (map rows x cols) to the environment and mark constants.
+
+    Raises
+    ------
+    ValueError
+        If the map does not fit the environment, there is no goal, or a goal is outside the
+        map or on an obstacle.
+    """
+    free = np.asarray(free, dtype=bool)
+    goals = [(int(x), int(y)) for x, y in goals]
+    rows, cols = free.shape
+    er, ec = config.env_shape
+    if rows > er or cols > ec:
+        raise ValueError(f"map {rows}x{cols} does not fit the environment {er}x{ec} "
+                         f"({config.blocks[0]}x{config.blocks[1]} blocks of "
+                         f"{config.rows}x{config.cols})")
+    if not goals:
+        raise ValueError("no goal: give --goal X,Y (or G cells in the map, or a scenario)")
+    for x, y in goals:
+        if not (0 <= x < cols and 0 <= y < rows):
+            raise ValueError(f"goal {x},{y} is outside the {cols}x{rows} map")
+        if not free[y, x]:
+            raise ValueError(f"goal {x},{y} is on an obstacle")
+    labels, _ = ndimage.label(free)
+    goal_labels = {labels[y, x] for x, y in goals}
+    reachable = np.isin(labels, list(goal_labels))
+    unreachable = free & ~reachable
+    const = np.ones((er, ec), dtype=bool)
+    const[:rows, :cols] = ~reachable
+    sat = np.zeros((er, ec), dtype=bool)
+    for x, y in goals:
+        const[y, x] = True
+        sat[y, x] = True
+    return Problem(const, sat, (rows, cols), unreachable, goals)
+
+
+# -- the scheduled run -------------------------------------------------------------------------
+@dataclass
+class Result:
+    """What a run ends with, as the hardware reports it."""
+
+    status: str
+    precision: int
+    sweeps: int
+    block_iterations: int
+    cycles: int
+    stuck: int
+    values: np.ndarray  # digits at `precision`, environment shape
+    events_applied: int = 0
+    trace: list = field(default_factory=list)
+
+    def ints(self) -> np.ndarray:
+        return bignum.to_ints(self.values)
+
+
+class GoldenModel:
+    """The control unit's schedule replayed on exact values.
+
+    Parameters
+    ----------
+    config : HarmonicConfig
+    problem : Problem
+    events : iterable of Event, optional
+        In acceptance order (non-decreasing ``cycle``).
+    on_visit : callable, optional
+        Called after every block visit with ``(model, block, iterations, changed)``.
+    progress : callable, optional
+        Called after every sweep with the model.
+    max_sweeps : int, optional
+        Safety limit; exceeding it raises ``RuntimeError``.
+    """
+
+    def __init__(self, config: HarmonicConfig, problem: Problem, events: Iterable[Event] = (),
+                 *, on_visit: Callable | None = None, progress: Callable | None = None,
+                 max_sweeps: int = 10_000_000):
+        self.config = config
+        self.const = problem.const.copy()
+        self.sat = problem.sat.copy()
+        self.events = sorted(events, key=lambda e: e.cycle)
+        for e in self.events:
+            if not (0 <= e.x < self.const.shape[1] and 0 <= e.y < self.const.shape[0]):
+                raise ValueError(f"event {e.kind} at {e.x},{e.y} is outside the environment")
+        self._next_event = 0
+        self.on_visit = on_visit
+        self.progress = progress
+        self.max_sweeps = max_sweeps
+        self.cycles = 0
+        self.sweeps = 0
+        self.block_iterations = 0
+        self.events_applied = 0
+        self.level = 0
+        self.precision = config.schedule[0]
+        self.rising = True
+        self.tainted = False  # a lowering event since the last clear
+        self.held_raise: list[Event] = []
+        self.held_lower: list[Event] = []
+        self.stuck = 0
+        self.sweep_changed = False
+        self.values = bignum.zeros(self.precision, self.const.shape)
+        self._alloc_border()
+
+    # -- storage --------------------------------------------------------------------------
+    def _alloc_border(self):
+        c = self.config
+        L = bignum.n_digits(self.precision)
+        (br, bc), (r, k) = c.blocks, c.array
+        self.north = np.zeros((L, br, bc, k), dtype=np.uint64)
+        self.south = np.zeros((L, br, bc, k), dtype=np.uint64)
+        self.west = np.zeros((L, br, bc, r), dtype=np.uint64)
+        self.east = np.zeros((L, br, bc, r), dtype=np.uint64)
+
+    def _clear(self):
+        """Clear pass: free nodes to 0, constants to their value, border storage to 0."""
+        self.cycles += self.config.clear_cycles()
+        self.values = np.where(self.const[None], _const_value(self.sat, self.precision),
+                               np.uint64(0)).astype(np.uint64)
+        self._alloc_border()
+        self.tainted = False
+
+    def _raise_precision(self, new: int):
+        d = new - self.precision
+        self.values = bignum.shift_left(self.values, d, new)
+        self.values = np.where(self.const[None], _const_value(self.sat, new), self.values)
+        for name in ("north", "south", "west", "east"):
+            setattr(self, name, bignum.shift_left(getattr(self, name), d, new))
+        self.precision = new
+
+    # -- one block visit --------------------------------------------------------------------
+    def _block_slices(self, block: int):
+        c = self.config
+        bi, bj = divmod(block, c.blocks[1])
+        return bi, bj, slice(bi * c.rows, (bi + 1) * c.rows), slice(bj * c.cols, (bj + 1) * c.cols)
+
+    def _visit(self, block: int) -> bool:
+        c, p = self.config, self.precision
+        bi, bj, rs, cs = self._block_slices(block)
+        const, sat = self.const[rs, cs], self.sat[rs, cs]
+        cv = _const_value(sat, p)
+        L = self.values.shape[0]
+        padded = np.zeros((L, c.rows + 2, c.cols + 2), dtype=np.uint64)
+        padded[:, 0, 1:-1] = self.north[:, bi, bj]
+        padded[:, -1, 1:-1] = self.south[:, bi, bj]
+        padded[:, 1:-1, 0] = self.west[:, bi, bj]
+        padded[:, 1:-1, -1] = self.east[:, bi, bj]
+        padded[:, 1:-1, 1:-1] = self.values[:, rs, cs]
+        self.cycles += c.BLOCK_ENTER_CYCLES
+        first_changed = False
+        for it in range(c.iters):
+            new = _update(padded, const, cv, p)
+            changed = bool((~bignum.equal(new, padded[:, 1:-1, 1:-1])).any())
+            if it == 0:
+                first_changed = changed
+                self._visit_stuck += int(_stuck(padded, const).sum())
+            self.block_iterations += 1
+            self.cycles += c.iteration_cycles(p)
+            padded[:, 1:-1, 1:-1] = new
+            if not changed:
+                break
+        block_values = padded[:, 1:-1, 1:-1]
+        self.values[:, rs, cs] = block_values
+        # Long-range links: this block's edges go to the opposite borders of its neighbours.
+        if bi + 1 < c.blocks[0]:
+            self.north[:, bi + 1, bj] = block_values[:, -1, :]
+        if bi > 0:
+            self.south[:, bi - 1, bj] = block_values[:, 0, :]
+        if bj + 1 < c.blocks[1]:
+            self.west[:, bi, bj + 1] = block_values[:, :, -1]
+        if bj > 0:
+            self.east[:, bi, bj - 1] = block_values[:, :, 0]
+        if self.on_visit is not None:
+            self.on_visit(self, block, it + 1, first_changed)
+        return first_changed
+
+    # -- events -------------------------------------------------------------------------------
+    def _apply(self, e: Event):
+        """Read-modify-write of one node (docs/architecture.md, Events)."""
+        self.cycles += self.config.event_cycles()
+        self.events_applied += 1
+        self.sweep_changed = True
+        y, x, p = e.y, e.x, self.precision
+        is_goal = self.const[y, x] and self.sat[y, x]
+        is_obst = self.const[y, x] and not self.sat[y, x]
+        if e.kind == "set_goal":
+            self.const[y, x], self.sat[y, x] = True, True
+            self.values[:, y, x] = bignum.ones(p)
+        elif e.kind == "set_obstacle":
+            self.const[y, x], self.sat[y, x] = True, False
+            self.values[:, y, x] = 0
+        elif e.kind == "clear_goal" and is_goal:
+            self.const[y, x], self.sat[y, x] = False, False
+            self.values[:, y, x] = bignum.ones(p)
+        elif e.kind == "clear_obstacle" and is_obst:
+            self.const[y, x], self.sat[y, x] = False, False
+            self.values[:, y, x] = 0
+        if not e.raising:
+            self.tainted = True
+
+    def _due(self) -> Event | None:
+        if self._next_event < len(self.events):
+            e = self.events[self._next_event]
+            if e.cycle + EVENT_LATENCY <= self.cycles:
+                self._next_event += 1
+                return e
+        return None
+
+    def _boundary(self):
+        """Events looked at before a block visit."""
+        while (e := self._due()) is not None:
+            if self.rising and e.raising:
+                self._apply(e)
+            elif e.raising:
+                self.held_raise.append(e)
+            else:
+                self.held_lower.append(e)
+
+    # -- sweeps and levels -------------------------------------------------------------------
+    def _converge(self):
+        c = self.config
+        while True:
+            self.sweep_changed = False
+            self._visit_stuck = 0
+            for b in range(c.n_blocks):
+                self._boundary()
+                if self._visit(b):
+                    self.sweep_changed = True
+            self.sweeps += 1
+            self.cycles += c.SWEEP_END_CYCLES
+            if self.progress is not None:
+                self.progress(self)
+            if self.sweeps > self.max_sweeps:
+                raise RuntimeError(f"no convergence after {self.max_sweeps} sweeps")
+            if not self.sweep_changed:
+                self.stuck = self._visit_stuck
+                return
+
+    def _settle(self) -> str:
+        """Run from the current state to complete/incomplete (held events included)."""
+        c = self.config
+        while True:
+            self._converge()
+            if self.held_raise:
+                for e in self.held_raise:
+                    self._apply(e)
+                self.held_raise = []
+                self.rising = True
+                continue
+            if self.held_lower:
+                for e in self.held_lower:
+                    self._apply(e)
+                self.held_lower = []
+                self.rising = False
+                continue
+            if self.stuck == 0:
+                return "complete"
+            self.rising = True
+            if self.level + 1 < len(c.schedule):
+                self.level += 1
+                self.cycles += c.LEVEL_CYCLES
+                self._raise_precision(c.schedule[self.level])
+                continue
+            if self.tainted:
+                # Values came down from above: restart from zero at the first level.
+                self.level = 0
+                self.precision = c.schedule[0]
+                self._clear()
+                self.cycles += c.LEVEL_CYCLES
+                continue
+            return "incomplete"
+
+    def run(self) -> Result:
+        """Run to the end, then replay the events that arrive after it ended."""
+        c = self.config
+        self._clear()
+        self.cycles += c.LEVEL_CYCLES
+        status = self._settle()
+        while self._next_event < len(self.events):
+            # Idle: the counters stop; the next event restarts the run at this precision.
+            e = self.events[self._next_event]
+            self._next_event += 1
+            self.rising = e.raising
+            self._apply(e)
+            status = self._settle()
+        return Result(status, self.precision, self.sweeps, self.block_iterations, self.cycles,
+                      self.stuck, self.values, self.events_applied)

@@ -1,0 +1,58 @@
+"""Pictures of potentials and trajectories (the paper's Fig. 1)."""
+
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["plot_potential"]
+
+
+def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarray, paths,
+                   out: str | FsPath, *, title: str = "", precision: int | None = None) -> None:
+    """Write a PNG of the potential in log scale with trajectories on top.
+
+    Parameters
+    ----------
+    log2_values : ndarray of float
+        ``log2(v / 2**p)`` per cell (``-inf`` for 0).
+    obstacle, goal : ndarray of bool
+    paths : iterable of :class:`sim.trajectory.Path`
+    out : path of the PNG
+    """
+    rows, cols = obstacle.shape
+    shown = np.where(obstacle | ~np.isfinite(log2_values), np.nan, log2_values)
+    finite = shown[np.isfinite(shown)]
+    vmin = float(finite.min()) if finite.size else -1.0
+    # About 8 inches on the long side, whatever the map's size.
+    side = 8.0 / max(rows, cols)
+    fig, ax = plt.subplots(figsize=(max(3.0, cols * side) + 1.6, max(3.0, rows * side) + 0.8),
+                           dpi=110)
+    cmap = plt.get_cmap("viridis").copy()
+    cmap.set_bad("#202020")
+    im = ax.imshow(shown, cmap=cmap, vmin=vmin, vmax=0.0, interpolation="nearest",
+                   extent=(0, cols, rows, 0))
+    cb = fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+    cb.set_label("log2 potential" + (f" (p = {precision})" if precision else ""))
+    gy, gx = np.nonzero(goal)
+    for path in paths:
+        pts = np.asarray(path.points, dtype=float)
+        colour = "#ff5050" if path.reached else "#ffffff"
+        ax.plot(pts[:, 0], pts[:, 1], "-", color=colour, lw=1.2, alpha=0.9)
+        ax.plot(pts[0, 0], pts[0, 1], "o", color=colour, ms=3)
+    ax.plot(gx + 0.5, gy + 0.5, "*", color="#ffd700", ms=12, mec="black", mew=0.6, ls="none",
+            label="goal")
+    ax.set_xlim(0, cols)
+    ax.set_ylim(rows, 0)
+    ax.set_xlabel("x (column)")
+    ax.set_ylabel("y (row)")
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
