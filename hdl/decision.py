@@ -1,0 +1,227 @@
+"""Decision module: direction of steepest ascent at the robot's node, bit-serially.
+
+Semantics: section "Decision" of ``docs/architecture.md``; golden model
+:func:`sim.decision.decide`. The module listens to the robot node's serial streams during an
+update pass (own bit ``h`` and the four neighbour bits, LSB first, one bit of each per cycle)
+and stores no full copy of any value.
+
+How it works
+------------
+Stream (``p`` cycles, ``k = 0 .. p-1``)
+    Four LSB-first serial subtractors compute ``dX = vX - v`` (1 borrow flip-flop each).
+    Each difference bit enters a ``bits``-wide window: during the first ``bits`` cycles the
+    window fills from the bottom (it holds ``d mod 2^(k+1)``), afterwards it shifts down (it
+    holds bits ``k-bits+1 .. k``). The normalised value ``d' = d >> max(0, L - bits)`` is the
+    window of every difference at cycle ``max(L - 1, bits - 1)``, ``L`` the bit length of the
+    largest positive difference. Which difference that is, is known only at the end (the
+    signs come with the last borrow), so every difference ``X`` keeps a snapshot ``S_X`` of
+    all four windows, taken at every cycle ``k < bits`` and at every later cycle in which
+    ``dX`` has a 1 bit; a 12-bit relation ``later[X][Y]`` (snapshot ``S_X`` is at least as
+    recent as ``S_Y``) tells which snapshot is the latest. Storage: ``4 * bits`` window bits
+    and ``16 * bits`` snapshot bits, independent of ``p`` (the paper's module grows as 3p).
+Stage 1 (cycle ``p``)
+    ``dX`` is positive when its final borrow is 0 and some bit was 1. The winning snapshot
+    is the latest one among the positive differences; its windows, masked to 0 where the
+    difference is not positive, are the four ``d'`` (registered).
+Stage 2 (cycle ``p + 1``)
+    The largest ``m = a'^2 + b'^2`` is always ``max(E', W')^2 + max(N', S')^2``, reached by
+    the triangle that pairs the larger horizontal and the larger vertical difference, so two
+    comparators replace the four squares and their comparisons, ties included:
+    ``triangle = N' >= S' ? (E' >= W' ? 0 : 1) : (E' > W' ? 3 : 2)``; ``dx`` is ``E'`` or
+    ``-W'``, ``dy`` is ``-N'`` or ``S'`` (registered, with ``done``).
+
+Latency: ``done`` is high in cycle ``start + p + 2`` (:data:`DECISION_LATENCY` = 3 cycles
+after the cycle carrying the last bit), i.e. in the first cycle of the next ``p + 2``-cycle
+iteration; a new stream may start in any cycle after the last bit of the previous one.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from .params import DECISION_BITS, HarmonicConfig
+
+__all__ = ["Decision", "DECISION_LATENCY"]
+
+#: Cycles from the cycle carrying the last bit (``p - 1``) to the cycle in which ``done`` is
+#: high: ``done`` is high in cycle ``start + p + 2``.
+DECISION_LATENCY = 3
+
+#: Neighbours in the order of the triangles (E,N), (N,W), (W,S), (S,E).
+_NEIGHBOURS = "ENWS"
+
+
+class Decision(wiring.Component):
+    """Direction of steepest ascent from the serial streams of a node and its neighbours.
+
+    Parameters
+    ----------
+    config : HarmonicConfig
+        Gives ``pmax`` (longest stream) and the width of the ``precision`` port.
+    bits : int
+        Bits kept of each difference after normalisation (``DECISION_BITS``).
+
+    Members
+    -------
+    start : In(1)
+        High in the cycle that carries bit 0 of the streams; ``precision`` is sampled then.
+        A start while a stream is running restarts the module.
+    precision : In(config.precision_width)
+        Bits ``p`` per stream, ``1 .. pmax`` (0 behaves as 1).
+    h, e, n, w, s : In(1)
+        Bit ``k`` of the node's own value and of its east, north, west and south neighbours
+        in cycle ``start + k``, LSB first.
+    valid : Out(1)
+        Some difference is positive (the node is not a local maximum).
+    triangle : Out(2)
+        Winning triangle: 0 (E,N), 1 (N,W), 2 (W,S), 3 (S,E); 0 when not valid.
+    dx, dy : Out(signed(bits + 1))
+        Direction ``a' * u_a + b' * u_b`` (y grows downwards); each component is one
+        normalised difference ``< 2^bits`` or its negation, so ``bits + 1`` signed bits hold
+        it. ``(0, 0)`` when not valid.
+    done : Out(1)
+        High for one cycle, ``DECISION_LATENCY`` cycles after the last bit, when ``valid``,
+        ``triangle``, ``dx`` and ``dy`` are new; they hold until the next ``done``.
+    """
+
+    def __init__(self, config: HarmonicConfig, *, bits: int = DECISION_BITS):
+        if not isinstance(config, HarmonicConfig):
+            raise TypeError(f"config must be a HarmonicConfig, not {config!r}")
+        if not isinstance(bits, int) or isinstance(bits, bool):
+            raise TypeError(f"bits must be an integer, not {bits!r}")
+        if bits < 1:
+            raise ValueError(f"bits must be at least 1, not {bits}")
+        self.config = config
+        self.bits = bits
+        super().__init__({
+            "start":     In(1),
+            "precision": In(config.precision_width),
+            "h":         In(1),
+            "e":         In(1),
+            "n":         In(1),
+            "w":         In(1),
+            "s":         In(1),
+            "valid":     Out(1),
+            "triangle":  Out(2),
+            "dx":        Out(signed(bits + 1)),
+            "dy":        Out(signed(bits + 1)),
+            "done":      Out(1),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        bits = self.bits
+        stream = {"E": self.e, "N": self.n, "W": self.w, "S": self.s}
+
+        # -- bit counter ------------------------------------------------------------------
+        # `start` carries bit 0, so cycle 0 works on the inputs directly (k = 0, no borrow,
+        # empty windows) instead of on registers cleared one cycle earlier.
+        busy = Signal()
+        k_reg = Signal(self.config.precision_width + 1)
+        p_reg = Signal(self.config.precision_width)
+        k = Mux(self.start, 0, k_reg)
+        p = Mux(self.start, self.precision, p_reg)
+        active = Signal()
+        last = Signal()
+        filling = Signal()          # k < bits: windows fill up, every snapshot is taken
+        m.d.comb += [
+            active.eq(self.start | busy),
+            last.eq(active & ((k + 1 == p) | (p == 0))),
+            filling.eq(k < bits),
+        ]
+        with m.If(active):
+            m.d.sync += [k_reg.eq(k + 1), busy.eq(~last), p_reg.eq(p)]
+
+        # -- serial subtractors, windows, snapshots -------------------------------------------
+        borrow = {X: Signal(name=f"borrow_{X}") for X in _NEIGHBOURS}
+        nonzero = {X: Signal(name=f"nonzero_{X}") for X in _NEIGHBOURS}
+        window = {X: Signal(bits, name=f"window_{X}") for X in _NEIGHBOURS}
+        window_next = {X: Signal(bits, name=f"window_next_{X}") for X in _NEIGHBOURS}
+        diff = {X: Signal(name=f"diff_{X}") for X in _NEIGHBOURS}
+        snap = {X: Signal(name=f"snap_{X}") for X in _NEIGHBOURS}
+        # snapshot[X][Y]: window of dY when snapshot S_X was last taken.
+        snapshot = {X: {Y: Signal(bits, name=f"snapshot_{X}_{Y}") for Y in _NEIGHBOURS}
+                    for X in _NEIGHBOURS}
+        later = {(X, Y): Signal(name=f"later_{X}_{Y}")
+                 for X in _NEIGHBOURS for Y in _NEIGHBOURS if X != Y}
+
+        h = self.h
+        for X in _NEIGHBOURS:
+            x = stream[X]
+            b_in = Mux(self.start, 0, borrow[X])
+            w_in = Mux(self.start, 0, window[X])
+            m.d.comb += [
+                diff[X].eq(x ^ h ^ b_in),
+                snap[X].eq(active & (filling | diff[X])),
+            ]
+            with m.If(filling):
+                m.d.comb += window_next[X].eq(
+                    Cat(*(Mux(k == i, diff[X], w_in[i]) for i in range(bits))))
+            with m.Else():
+                m.d.comb += window_next[X].eq(Cat(w_in[1:], diff[X]))
+            with m.If(active):
+                m.d.sync += [
+                    borrow[X].eq((~x & h) | (~(x ^ h) & b_in)),
+                    nonzero[X].eq(Mux(self.start, 0, nonzero[X]) | diff[X]),
+                    window[X].eq(window_next[X]),
+                ]
+            with m.If(snap[X]):
+                m.d.sync += [snapshot[X][Y].eq(window_next[Y]) for Y in _NEIGHBOURS]
+
+        for (X, Y), rel in later.items():
+            with m.If(snap[X]):
+                m.d.sync += rel.eq(1)
+            with m.Elif(snap[Y]):
+                m.d.sync += rel.eq(0)
+
+        # -- stage 1: latest snapshot among the positive differences ------------------------
+        fire1 = Signal()
+        m.d.sync += fire1.eq(last)
+        positive = {X: Signal(name=f"positive_{X}") for X in _NEIGHBOURS}
+        winner = {X: Signal(name=f"winner_{X}") for X in _NEIGHBOURS}
+        chosen = {Y: Signal(bits, name=f"chosen_{Y}") for Y in _NEIGHBOURS}
+        for X in _NEIGHBOURS:
+            m.d.comb += positive[X].eq(~borrow[X] & nonzero[X])
+            latest = Const(1)
+            for Y in _NEIGHBOURS:
+                if Y != X:
+                    latest = latest & (later[X, Y] | ~positive[Y])
+            m.d.comb += winner[X].eq(positive[X] & latest)
+        # Priority E, N, W, S; equally recent snapshots are equal, so any winner will do.
+        with m.If(winner["E"]):
+            m.d.comb += [chosen[Y].eq(snapshot["E"][Y]) for Y in _NEIGHBOURS]
+        with m.Elif(winner["N"]):
+            m.d.comb += [chosen[Y].eq(snapshot["N"][Y]) for Y in _NEIGHBOURS]
+        with m.Elif(winner["W"]):
+            m.d.comb += [chosen[Y].eq(snapshot["W"][Y]) for Y in _NEIGHBOURS]
+        with m.Else():
+            m.d.comb += [chosen[Y].eq(snapshot["S"][Y]) for Y in _NEIGHBOURS]
+
+        norm = {X: Signal(bits, name=f"norm_{X}") for X in _NEIGHBOURS}
+        any_positive = Signal()
+        with m.If(fire1):
+            m.d.sync += [norm[X].eq(Mux(positive[X], chosen[X], 0)) for X in _NEIGHBOURS]
+            m.d.sync += any_positive.eq(Cat(*positive.values()).any())
+
+        # -- stage 2: triangle and direction ------------------------------------------------
+        fire2 = Signal()
+        m.d.sync += [fire2.eq(fire1), self.done.eq(fire2)]
+        E, N, W, S = (norm[X] for X in _NEIGHBOURS)
+        ge_ew = Signal()
+        gt_ew = Signal()
+        ge_ns = Signal()
+        m.d.comb += [ge_ew.eq(E >= W), gt_ew.eq(E > W), ge_ns.eq(N >= S)]
+        # The triangle that pairs the larger of E', W' with the larger of N', S' has the
+        # largest m; among equal ones the first in (E,N), (N,W), (W,S), (S,E) order.
+        use_e = Mux(ge_ns, ge_ew, gt_ew)
+        triangle = Mux(ge_ns, Mux(ge_ew, 0, 1), Mux(gt_ew, 3, 2))
+        with m.If(fire2):
+            m.d.sync += [
+                self.valid.eq(any_positive),
+                self.triangle.eq(triangle),
+                self.dx.eq(Mux(use_e, E, -W)),
+                self.dy.eq(Mux(ge_ns, -N, S)),
+            ]
+        return m
