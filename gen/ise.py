@@ -271,7 +271,8 @@ def _role(filename: str, name: str) -> str:
 def write_ise_project(top, config: HarmonicConfig | None, out_dir, *, name: str = "harmonic",
                       ports: Mapping[str, tuple[str, Value]] | None = None,
                       clock_mhz: float | None = None, reset: bool = True,
-                      emit_src: bool = True, **overrides) -> dict[str, Path]:
+                      emit_src: bool = True, extra_files: Mapping[str, str] | None = None,
+                      **overrides) -> dict[str, Path]:
     """Write the ISE 9.2i project of ``top`` for the XC4VLX160-FF1513-12.
 
     Parameters
@@ -295,6 +296,9 @@ def write_ise_project(top, config: HarmonicConfig | None, out_dir, *, name: str 
         Give the design a reset input ``rst``.
     emit_src : bool
         Keep the ``src`` attributes (Python source lines) in the Verilog.
+    extra_files : dict of str to str, optional
+        More Verilog sources of the design (e.g. a module it instantiates), added to the
+        project (``.prj``) and written next to it.
     **overrides
         Amaranth ISE overrides (``add_constraints``, ``xst_opts``, ``map_opts``, ...).
 
@@ -336,6 +340,8 @@ def write_ise_project(top, config: HarmonicConfig | None, out_dir, *, name: str 
     ]
     if config is not None:
         platform.ucf_notes.append(f"Configuration: {config.describe()}.")
+    for filename, text in (extra_files or {}).items():
+        platform.add_file(filename, text)
     plan = platform.build(wrapper, name=name, do_build=False, emit_src=emit_src, **overrides)
 
     # Check before writing anything: the timing constraint is the point of the UCF.

@@ -237,20 +237,32 @@ class HarmonicConfig:
         """Cycles of one iteration: p + 2 (serial sum, divide by 4 = write 2 cycles late)."""
         return precision + 2
 
-    #: Cycles to enter a block: read the flag word and the Sat word (RAM latency included).
+    #: Cycles to enter a block: Sat word, flag word, first read address (E0 E1 E2).
     BLOCK_ENTER_CYCLES = 3
-    #: Cycles at the end of a sweep (Early/Cvg decision).
+    #: Cycles after a visit's last iteration: the nodes' changed flags are complete there and
+    #: the control decides (the cycle after every other iteration is the next one's cycle 0).
+    BLOCK_DECIDE_CYCLES = 1
+    #: Cycles at the end of a sweep (converged? stuck? next level?).
     SWEEP_END_CYCLES = 1
     #: Cycles to change precision level.
     LEVEL_CYCLES = 1
+    #: Cycles to move one incoming event to a held-event FIFO.
+    HOLD_CYCLES = 1
+
+    def visit_cycles(self, precision: int, iterations: int) -> int:
+        """Cycles of one block visit of ``iterations`` iterations."""
+        return (self.BLOCK_ENTER_CYCLES + iterations * self.iteration_cycles(precision)
+                + self.BLOCK_DECIDE_CYCLES)
 
     def clear_cycles(self) -> int:
-        """Cycles of the clear pass (free nodes to 0, borders to 0) for all blocks."""
-        return self.n_blocks * (self.pmax + 3)
+        """Cycles of the clear pass: every block is entered and all its value words written
+        (free nodes 0, constants Sat); the border slots are zeroed in the same pass."""
+        return self.n_blocks * (self.BLOCK_ENTER_CYCLES + self.pmax + 2)
 
     def event_cycles(self) -> int:
-        """Cycles to apply one goal/obstacle event (read-modify-write of a node's words)."""
-        return self.pmax + 3
+        """Cycles to apply one goal/obstacle event: read the node's flag and Sat words, then
+        read-modify-write its ``pmax + 1`` words, two cycles each."""
+        return 3 + 2 * self.words_per_block
 
     # -- reporting ------------------------------------------------------------------------
     def as_dict(self) -> dict:

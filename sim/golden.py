@@ -324,7 +324,6 @@ class GoldenModel:
         padded[:, 1:-1, 0] = self.west[:, bi, bj]
         padded[:, 1:-1, -1] = self.east[:, bi, bj]
         padded[:, 1:-1, 1:-1] = self.values[:, rs, cs]
-        self.cycles += c.BLOCK_ENTER_CYCLES
         first_changed = False
         for it in range(c.iters):
             new = _update(padded, const, cv, p)
@@ -333,10 +332,10 @@ class GoldenModel:
                 first_changed = changed
                 self._visit_stuck += int(_stuck(padded, const).sum())
             self.block_iterations += 1
-            self.cycles += c.iteration_cycles(p)
             padded[:, 1:-1, 1:-1] = new
             if not changed:
                 break
+        self.cycles += c.visit_cycles(p, it + 1)
         block_values = padded[:, 1:-1, 1:-1]
         self.values[:, rs, cs] = block_values
         # Long-range links: this block's edges go to the opposite borders of its neighbours.
@@ -389,7 +388,9 @@ class GoldenModel:
         while (e := self._due()) is not None:
             if self.rising and e.raising:
                 self._apply(e)
-            elif e.raising:
+                continue
+            self.cycles += self.config.HOLD_CYCLES
+            if e.raising:
                 self.held_raise.append(e)
             else:
                 self.held_lower.append(e)

@@ -76,7 +76,8 @@ def test_room_3x3_by_hand():
     assert r.ints().tolist() == [[42, 84, 42], [84, 255, 84], [42, 84, 42]]
     assert (r.sweeps, r.block_iterations) == (3, 10)
     assert r.cycles == (cfg.clear_cycles() + cfg.LEVEL_CYCLES + 3 * cfg.SWEEP_END_CYCLES
-                        + 3 * cfg.BLOCK_ENTER_CYCLES + 10 * cfg.iteration_cycles(8))
+                        + 3 * (cfg.BLOCK_ENTER_CYCLES + cfg.BLOCK_DECIDE_CYCLES)
+                        + 10 * cfg.iteration_cycles(8))
     _, iterations = golden.jacobi(problem.const, problem.sat, 8)
     assert iterations == 9
 
@@ -141,8 +142,7 @@ def test_counters_and_cycle_model_add_up():
     assert all(1 <= n <= cfg.iters for _, _, n, _ in visits)
     levels = len({p for p, _, _, _ in visits})
     expected = (cfg.clear_cycles() + levels * cfg.LEVEL_CYCLES + r.sweeps * cfg.SWEEP_END_CYCLES
-                + sum(cfg.BLOCK_ENTER_CYCLES + n * cfg.iteration_cycles(p)
-                      for p, _, n, _ in visits))
+                + sum(cfg.visit_cycles(p, n) for p, _, n, _ in visits))
     assert r.cycles == expected
     # The last sweep of every level changed nothing.
     assert not any(ch for _, _, _, ch in visits[-4:])

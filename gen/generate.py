@@ -1,0 +1,105 @@
+"""``harmonic generate``: Verilog of the design and its Virtex-4 ISE project.
+
+- ``--unit node|cluster``: ``DIR/<unit>.v`` with top module ``<unit>`` (standalone).
+- ``--unit top`` (default): ``DIR/top.v`` (top module ``top``, the bare design with the host
+  bus as ports), ``DIR/ise/`` (the XC4VLX160-ff1513-12 project: ``harmonic.v`` with I/O
+  buffers, ``.prj``, ``.xst``, ``.ucf`` at 150 MHz, build scripts) and a copy of the
+  hand-maintained UCF of ``constraints/``.
+
+Every variant writes ``DIR/report.json``: the configuration, what was written, sizes, and the
+time each step took.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from amaranth.back import verilog
+
+from hdl.params import CLOCK_MHZ, HarmonicConfig
+
+__all__ = ["generate", "build_top", "design_verilog", "CLUSTER_MODULE"]
+
+CONSTRAINTS = Path(__file__).resolve().parents[1] / "constraints"
+#: Verilog module name of the cluster that the whole design instantiates.
+CLUSTER_MODULE = "harmonic_cluster"
+
+
+def build_top(config: HarmonicConfig):
+    """The whole design as an Amaranth component (clusters as instances of CLUSTER_MODULE)."""
+    from hdl.top import HarmonicTop
+    return HarmonicTop(config, cluster_module=CLUSTER_MODULE)
+
+
+def cluster_verilog(config: HarmonicConfig) -> str:
+    """Verilog of the one cluster module the design instantiates."""
+    from hdl.cluster import Cluster
+    return verilog.convert(Cluster(config), name=CLUSTER_MODULE)
+
+
+def design_verilog(config: HarmonicConfig, name: str = "top") -> str:
+    """Verilog of the whole design in one text: the cluster module, then the top ``name``."""
+    return cluster_verilog(config) + "\n" + verilog.convert(build_top(config), name=name)
+
+
+def _say(quiet: bool, text: str) -> None:
+    if not quiet:
+        print(text, file=sys.stderr, flush=True)
+
+
+def generate(config: HarmonicConfig, out_dir, *, unit: str = "top", quiet: bool = False) -> dict:
+    """Write the Verilog (and for ``top`` the ISE project) of ``config`` into ``out_dir``.
+
+    Returns
+    -------
+    dict
+        The report, also written to ``out_dir/report.json``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    report = {"unit": unit, "config": config.as_dict(), "clock_mhz": CLOCK_MHZ, "files": [],
+              "seconds": {}}
+    if unit in ("node", "cluster"):
+        from gen.verilog import write_unit
+        t0 = time.perf_counter()
+        path = write_unit(config, unit, out)
+        report["seconds"]["verilog"] = round(time.perf_counter() - t0, 2)
+        report["files"].append(path.name)
+        report["verilog_bytes"] = path.stat().st_size
+    elif unit == "top":
+        from gen.ise import write_ise_project
+        from hdl.border import Border
+        _say(quiet, f"generating the whole design: {config.describe()}")
+        t0 = time.perf_counter()
+        text = design_verilog(config, "top")
+        (out / "top.v").write_text(text)
+        report["seconds"]["verilog"] = round(time.perf_counter() - t0, 2)
+        report["files"].append("top.v")
+        report["verilog_bytes"] = len(text)
+        _say(quiet, f"  top.v: {len(text) / 1e6:.1f} MB in {report['seconds']['verilog']} s")
+        t0 = time.perf_counter()
+        files = write_ise_project(build_top(config), config, out / "ise", name="harmonic",
+                                  extra_files={f"{CLUSTER_MODULE}.v": cluster_verilog(config)})
+        report["seconds"]["ise_project"] = round(time.perf_counter() - t0, 2)
+        report["files"] += [f"ise/{Path(p).name}" for p in files.values()]
+        _say(quiet, f"  ise/: Virtex-4 project in {report['seconds']['ise_project']} s")
+        for ucf in sorted(CONSTRAINTS.glob("*.ucf")):
+            shutil.copy(ucf, out / ucf.name)
+            report["files"].append(ucf.name)
+        report["block_rams"] = {
+            "clusters": config.n_clusters,
+            "border": Border(config).n_rams,
+            "paper": {"clusters": 264, "border": 24},
+        }
+        from hdl.host import REGISTERS, address_width
+        report["host_bus"] = {"address_width": address_width(config), "data_width": 32,
+                              "registers": {k: hex(v) for k, v in REGISTERS.items()}}
+    else:
+        raise ValueError(f"unknown unit {unit!r}; expected node, cluster or top")
+    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    report["files"].append("report.json")
+    return report

@@ -1,0 +1,141 @@
+"""Border nodes: the edges of the neighbouring blocks, stored per block.
+
+``2 * (rows + cols)`` border nodes surround the array (paper, Fig. 2). For every block they
+store, in block RAMs of their own (18 border nodes per 1024 x 18 RAM, block slots at the same
+base addresses as the clusters), the values of the nodes just outside that block's edges, and
+they stream them to the array's edge nodes, LSB first, in step with the clusters.
+
+They are written while the block that *owns* the values is computed (long-range links from
+each edge of the array to the opposite border): while block ``(i, j)`` runs, its last row goes
+to the north border slot of block ``(i + 1, j)``, its first row to the south slot of ``(i - 1,
+j)``, its last column to the west slot of ``(i, j + 1)`` and its first column to the east slot
+of ``(i, j - 1)``, with the bits and at the offsets the edge nodes write their own RAMs. Slots
+with no neighbouring block are never written and read 0: outside the environment is obstacle.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Cat, Const, Module, Mux, Signal
+from amaranth.lib import memory, wiring
+from amaranth.lib.wiring import In, Out
+
+from hdl.counters import Counters
+from hdl.links import ControlBus
+from hdl.params import RAM_DEPTH, RAM_WIDTH, HarmonicConfig
+
+__all__ = ["Border", "SIDES"]
+
+#: Border sides: (name, length attribute, source edge, block step to the slot written).
+SIDES = (
+    ("north", "cols", "from_south", (1, 0)),
+    ("south", "cols", "from_north", (-1, 0)),
+    ("west", "rows", "from_east", (0, 1)),
+    ("east", "rows", "from_west", (0, -1)),
+)
+
+
+class Border(wiring.Component):
+    """The four sides of border nodes with their RAMs and counters.
+
+    Parameters
+    ----------
+    config : HarmonicConfig
+
+    Members
+    -------
+    ctrl : In(ControlBus)
+        The same control bus as the clusters.
+    block_row, block_col : In
+        Block being computed (raster position).
+    write_en : In(1)
+        Write the edge values of this pass (low for a read-only pass).
+    clear : In(1)
+        Clear pass: write 0 into this block's own slots instead.
+    from_north, from_south : In(cols)
+        Write bits of the array's first and last rows.
+    from_west, from_east : In(rows)
+        Write bits of the array's first and last columns.
+    north, south : Out(cols)
+        Bits of the border nodes above and below the array (0 outside a word).
+    west, east : Out(rows)
+        Bits of the border nodes left and right of the array.
+    """
+
+    def __init__(self, config: HarmonicConfig):
+        if not isinstance(config, HarmonicConfig):
+            raise TypeError(f"config must be a HarmonicConfig, not {config!r}")
+        self.config = config
+        br, bc = config.blocks
+        super().__init__({
+            "ctrl": In(ControlBus(config)),
+            "block_row": In(range(max(2, br))),
+            "block_col": In(range(max(2, bc))),
+            "write_en": In(1),
+            "clear": In(1),
+            "from_north": In(config.cols),
+            "from_south": In(config.cols),
+            "from_west": In(config.rows),
+            "from_east": In(config.rows),
+            "north": Out(config.cols),
+            "south": Out(config.cols),
+            "west": Out(config.rows),
+            "east": Out(config.rows),
+        })
+        #: ``memories[side]``: the RAMs of the last elaboration (testbenches read them).
+        self.memories: dict[str, list] = {}
+
+    @property
+    def n_rams(self) -> int:
+        """Block RAMs used by the border nodes."""
+        c = self.config
+        return 2 * (-(-c.cols // RAM_WIDTH)) + 2 * (-(-c.rows // RAM_WIDTH))
+
+    def elaborate(self, platform):
+        m = Module()
+        c = self.config
+        br, bc = c.blocks
+        m.submodules.counters = counters = Counters(c)
+        wiring.connect(m, wiring.flipped(self.ctrl), counters.ctrl)
+        node = self.ctrl.node
+        self.memories = {}
+
+        for side, length_attr, source, (di, dj) in SIDES:
+            length = getattr(c, length_attr)
+            # The slot written belongs to the neighbouring block (di, dj) away, if it exists.
+            if di > 0:
+                exists = self.block_row < br - 1
+            elif di < 0:
+                exists = self.block_row > 0
+            elif dj > 0:
+                exists = self.block_col < bc - 1
+            else:
+                exists = self.block_col > 0
+            delta = (di * bc + dj) * c.words_per_block
+            waddr = Signal(c.address_width, name=f"{side}_waddr")
+            we = Signal(name=f"{side}_we")
+            # The clear pass zeroes this block's own slot; otherwise write the neighbour's.
+            m.d.comb += [
+                waddr.eq(Mux(self.clear, counters.waddr,
+                             counters.waddr + Const(delta % RAM_DEPTH, c.address_width))),
+                we.eq(node.write & (self.clear | self.write_en & exists)),
+            ]
+            src = getattr(self, source)
+            out_bits = []
+            self.memories[side] = []
+            for k in range(-(-length // RAM_WIDTH)):
+                lo, hi = k * RAM_WIDTH, min(length, (k + 1) * RAM_WIDTH)
+                mem = memory.Memory(shape=hi - lo, depth=RAM_DEPTH, init=[])
+                m.submodules[f"{side}_ram_{k}"] = mem
+                self.memories[side].append(mem)
+                rd = mem.read_port()
+                wr = mem.write_port()
+                m.d.comb += [
+                    rd.addr.eq(counters.raddr),
+                    wr.addr.eq(waddr),
+                    wr.en.eq(we),
+                    wr.data.eq(Cat(src[i] & ~self.clear for i in range(lo, hi))),
+                ]
+                out_bits.append(rd.data)
+            # Gate to 0 outside a word, as the nodes do, so the edge nodes' carries flush.
+            m.d.comb += getattr(self, side).eq(Cat(*out_bits) & node.bit.replicate(length))
+        return m

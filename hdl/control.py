@@ -1,0 +1,501 @@
+"""The control module: block-synchronous iteration, precision levels, completion, events.
+
+It is the hardware twin of :class:`sim.golden.GoldenModel`: the same states in the same
+order, spending exactly the cycles that ``hdl/params.py`` names (``docs/architecture.md``).
+
+Sequence of a run::
+
+    CLEAR   every block: enter (3), a pass writing Sat/0 to all value words (pmax + 2)
+    LEVEL   1 cycle: precision = schedule[level]
+    sweep:  for every block b:
+              BOUNDARY  due events: apply (raising, rising phase) or hold; else enter block b
+              E1 E2     Sat word, flag word (BOUNDARY was E0)
+              ITER      iterations of p + 2 cycles; the cycle after each one decides (early
+                        stop: no node changed, or I iterations done)
+            SWEEP_END 1 cycle: converged? then held events, completion, next level, restart
+    DONE    counters stop; an event restarts the run at the current precision
+
+Events (goal/obstacle changes) are read-modify-writes of one node's words through the array's
+host word port: flag word, Sat word, then ``pmax + 1`` words at two cycles each.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Array as ValueArray
+from amaranth.hdl import Cat, Const, Module, Mux, Signal
+from amaranth.lib import data, fifo, wiring
+from amaranth.lib.wiring import In, Out
+
+from hdl.links import ArrayHostLink, ControlBus
+from hdl.params import RAM_WIDTH, HarmonicConfig
+
+__all__ = ["Control", "EventLayout", "EVENT_CODES", "MAX_LEVELS", "COUNTER_WIDTHS"]
+
+#: Host command codes of the events (``docs/architecture.md``, Events).
+EVENT_CODES = {"set_goal": 0, "clear_obstacle": 1, "set_obstacle": 2, "clear_goal": 3}
+#: Precision levels the schedule register file holds.
+MAX_LEVELS = 16
+#: Widths of the status counters.
+COUNTER_WIDTHS = {"cycles": 48, "block_iterations": 32, "sweeps": 32, "events": 16}
+#: Depth of the incoming and of each held event FIFO.
+EVENT_FIFO_DEPTH = 16
+
+STATUS = {"idle": 0, "running": 1, "complete": 2, "incomplete": 3}
+
+
+def _check_config(config) -> HarmonicConfig:
+    if not isinstance(config, HarmonicConfig):
+        raise TypeError(f"config must be a HarmonicConfig, not {config!r}")
+    if len(config.schedule) > MAX_LEVELS:
+        raise ValueError(f"schedule has {len(config.schedule)} levels, more than the "
+                         f"{MAX_LEVELS} the control holds")
+    return config
+
+
+class EventLayout(data.StructLayout):
+    """An event as the control stores it: command and node location.
+
+    Fields: ``kind`` (2 bits, :data:`EVENT_CODES`; codes 0 and 1 raise the potential),
+    ``block``, ``cluster`` (raster index in the array) and ``bit`` (node in the cluster word).
+    """
+
+    def __init__(self, config: HarmonicConfig):
+        super().__init__({
+            "kind": 2,
+            "block": range(max(2, config.n_blocks)),
+            "cluster": range(max(2, config.n_clusters)),
+            "bit": range(RAM_WIDTH),
+        })
+
+
+class Control(wiring.Component):
+    """Sequencer of the whole array.
+
+    Parameters
+    ----------
+    config : HarmonicConfig
+
+    Members
+    -------
+    bus : Out(ControlBus)
+        Base, precision and strobes to the clusters and the border nodes.
+    block_row, block_col : Out
+        Raster position of the block on the bus (for the border nodes and the decision).
+    border_write, border_clear : Out(1)
+        Border RAMs: write the neighbours' slots in this pass; clear the own slot.
+    changed, stuck : In(1)
+        OR of the nodes' changed flags (valid in the decision cycle) and stuck flags.
+    ram : Out(ArrayHostLink)
+        Word access to the cluster RAMs for events (the top gives it to the host when idle).
+    ram_active : Out(1)
+        ``ram`` is driven by the control (an event is being applied).
+    start : In(1)
+        Start a run from zero (when idle or done; ignored while running).
+    decide : In(1)
+        When stopped: run one read-only pass over ``robot_block`` (fresh decision).
+    robot_block : In
+        Block of the robot (for ``decide``).
+    event, event_valid : In
+        An event (:class:`EventLayout`) pushed into the incoming FIFO.
+    event_ready : Out(1)
+        The incoming FIFO has room.
+    level_we, level_index, level_value, n_levels_we, n_levels_value : In
+        Writes to the schedule register file (initialised from ``config.schedule``).
+    levels, n_levels : Out
+        The schedule register file.
+    status : Out(2)
+        0 idle, 1 running, 2 complete, 3 incomplete.
+    rising, stuck_any : Out(1)
+        Phase of the run; the last converged sweep saw stuck nodes.
+    precision, level : Out
+        Current precision and level index.
+    cycles, block_iterations, sweeps, events : Out
+        Counters (:data:`COUNTER_WIDTHS`).
+    pass_start : Out(1)
+        Cycle 0 of an iteration (or read-only pass) of block ``block_row/col``.
+    stopped : Out(1)
+        Idle or done: the host may use the RAM window (unless ``ram_active``).
+    """
+
+    def __init__(self, config: HarmonicConfig):
+        self.config = config = _check_config(config)
+        br, bc = config.blocks
+        ev = EventLayout(config)
+        super().__init__({
+            "bus": Out(ControlBus(config)),
+            "block_row": Out(range(max(2, br))),
+            "block_col": Out(range(max(2, bc))),
+            "border_write": Out(1),
+            "border_clear": Out(1),
+            "changed": In(1),
+            "stuck": In(1),
+            "ram": Out(ArrayHostLink(config)),
+            "ram_active": Out(1),
+            "start": In(1),
+            "decide": In(1),
+            "robot_block": In(range(max(2, config.n_blocks))),
+            "event": In(ev),
+            "event_valid": In(1),
+            "event_ready": Out(1),
+            "level_we": In(1),
+            "level_index": In(range(MAX_LEVELS)),
+            "level_value": In(config.precision_width),
+            "n_levels_we": In(1),
+            "n_levels_value": In(range(MAX_LEVELS + 1)),
+            "status": Out(2),
+            "rising": Out(1),
+            "stuck_any": Out(1),
+            "precision": Out(config.precision_width),
+            "level": Out(range(MAX_LEVELS)),
+            "cycles": Out(COUNTER_WIDTHS["cycles"]),
+            "block_iterations": Out(COUNTER_WIDTHS["block_iterations"]),
+            "sweeps": Out(COUNTER_WIDTHS["sweeps"]),
+            "events": Out(COUNTER_WIDTHS["events"]),
+            "pass_start": Out(1),
+            "stopped": Out(1),
+            "levels": Out(config.precision_width).array(MAX_LEVELS),
+            "n_levels": Out(range(MAX_LEVELS + 1)),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        c = self.config
+        bus, node, ram = self.bus, self.bus.node, self.ram
+        pw, wpb = c.precision_width, c.words_per_block
+        ev_layout = EventLayout(c)
+
+        # -- schedule register file ------------------------------------------------------
+        levels = ValueArray(Signal(pw, init=(c.schedule[i] if i < len(c.schedule) else c.pmax),
+                                   name=f"level_{i}") for i in range(MAX_LEVELS))
+        n_levels = Signal(range(MAX_LEVELS + 1), init=len(c.schedule))
+        with m.If(self.level_we):
+            m.d.sync += levels[self.level_index].eq(self.level_value)
+        with m.If(self.n_levels_we):
+            m.d.sync += n_levels.eq(self.n_levels_value)
+        m.d.comb += [self.levels[i].eq(levels[i]) for i in range(MAX_LEVELS)]
+        m.d.comb += self.n_levels.eq(n_levels)
+
+        # -- state registers --------------------------------------------------------------
+        level = Signal(range(MAX_LEVELS))
+        p = Signal(pw, init=c.schedule[0])
+        block = Signal(range(max(2, c.n_blocks)))
+        brow = Signal(range(max(2, c.blocks[0])))
+        bcol = Signal(range(max(2, c.blocks[1])))
+        k = Signal(range(c.pmax + 3))            # cycle in a pass
+        its = Signal(range(c.iters + 1))         # iterations done in this visit
+        sweep_changed = Signal()
+        sweep_stuck = Signal()
+        sample_stuck = Signal()                  # the stuck flags of a first iteration are
+        rising = Signal(init=1)                  # latched in the decision cycle: sample next
+        tainted = Signal()
+        stuck_any = Signal()
+        status = Signal(2)
+        clearing = Signal()                      # pass kind: clear pass
+        reading = Signal()                       # pass kind: read-only decision pass
+        cycles = Signal(COUNTER_WIDTHS["cycles"])
+        block_iterations = Signal(COUNTER_WIDTHS["block_iterations"])
+        sweeps = Signal(COUNTER_WIDTHS["sweeps"])
+        events = Signal(COUNTER_WIDTHS["events"])
+
+        m.d.comb += [
+            bus.base.eq(block * wpb),
+            bus.precision.eq(Mux(clearing, c.pmax, p)),
+            self.block_row.eq(brow),
+            self.block_col.eq(bcol),
+            self.status.eq(status),
+            self.rising.eq(rising),
+            self.stuck_any.eq(stuck_any),
+            self.precision.eq(p),
+            self.level.eq(level),
+            self.cycles.eq(cycles),
+            self.block_iterations.eq(block_iterations),
+            self.sweeps.eq(sweeps),
+            self.events.eq(events),
+            self.border_clear.eq(clearing),
+            self.border_write.eq(~reading),
+        ]
+
+        def goto_block(b, row, col):
+            return [block.eq(b), brow.eq(row), bcol.eq(col)]
+
+        def next_block():
+            last_col = bcol == c.blocks[1] - 1
+            return [block.eq(block + 1), bcol.eq(Mux(last_col, 0, bcol + 1)),
+                    brow.eq(Mux(last_col, brow + 1, brow))]
+
+        last_block = block == c.n_blocks - 1
+
+        # -- event FIFOs: incoming, held raising, held lowering --------------------------
+        m.submodules.incoming = incoming = fifo.SyncFIFO(width=ev_layout.size,
+                                                         depth=EVENT_FIFO_DEPTH)
+        m.submodules.held_raise = held_raise = fifo.SyncFIFO(width=ev_layout.size,
+                                                             depth=EVENT_FIFO_DEPTH)
+        m.submodules.held_lower = held_lower = fifo.SyncFIFO(width=ev_layout.size,
+                                                             depth=EVENT_FIFO_DEPTH)
+        m.d.comb += [
+            incoming.w_data.eq(self.event.as_value()),
+            incoming.w_en.eq(self.event_valid),
+            self.event_ready.eq(incoming.w_rdy),
+            held_raise.w_data.eq(incoming.r_data),
+            held_lower.w_data.eq(incoming.r_data),
+        ]
+        head = data.View(ev_layout, incoming.r_data)
+        head_raising = ~head.kind[1]
+
+        # -- the event engine (read-modify-write of one node) -----------------------------
+        ev = Signal(ev_layout)                   # event being applied
+        ev_const = Signal()
+        ev_sat = Signal()
+        word = Signal(range(wpb + 1))            # word offset of the read-modify-write
+        ret_held = Signal(2)                     # where to go after: 0 boundary, 1/2 held
+        ev_base = Signal(c.address_width)
+        m.d.comb += [ev_base.eq(ev.block * wpb), ram.cluster.eq(ev.cluster)]
+
+        def take_event(source, *, src_data):
+            """This cycle is EV0 of the event at the head of ``source``."""
+            view = data.View(ev_layout, src_data)
+            return [source.r_en.eq(1), self.ram_active.eq(1),
+                    ram.cluster.eq(view.cluster),
+                    ram.addr.eq(view.block * wpb + c.flag_address)]
+
+        def latch_event(src_data):
+            return [ev.eq(src_data), events.eq(events + 1), sweep_changed.eq(1)]
+
+        rdata_bit = ram.rdata.bit_select(ev.bit, 1)
+        # Pattern of the written bit at word offset `word` (flag word at pmax).
+        is_flag = word == c.flag_address
+        upper = word >= (c.pmax - p)             # a bit of the value at the current precision
+        kind = ev.kind
+        applies = Signal()
+        m.d.comb += applies.eq(
+            (kind == EVENT_CODES["set_goal"]) | (kind == EVENT_CODES["set_obstacle"])
+            | (kind == EVENT_CODES["clear_goal"]) & ev_const & ev_sat
+            | (kind == EVENT_CODES["clear_obstacle"]) & ev_const & ~ev_sat)
+        pattern = Signal()
+        with m.Switch(kind):
+            with m.Case(EVENT_CODES["set_goal"]):
+                m.d.comb += pattern.eq(1)
+            with m.Case(EVENT_CODES["set_obstacle"]):
+                m.d.comb += pattern.eq(is_flag)
+            with m.Case(EVENT_CODES["clear_goal"]):
+                m.d.comb += pattern.eq(~is_flag & upper)
+            with m.Case(EVENT_CODES["clear_obstacle"]):
+                m.d.comb += pattern.eq(0)
+        new_word = Signal(RAM_WIDTH)
+        m.d.comb += new_word.eq(Mux(applies,
+                                    (ram.rdata & ~(Const(1, RAM_WIDTH) << ev.bit))
+                                    | (pattern.replicate(RAM_WIDTH) & (Const(1, RAM_WIDTH) << ev.bit)),
+                                    ram.rdata))
+
+        counting = Signal()
+        with m.If(counting):
+            m.d.sync += cycles.eq(cycles + 1)
+
+        # Stuck flags of a first iteration: latched by the nodes in the decision cycle,
+        # sampled in the next one, whatever state that is.
+        m.d.sync += sample_stuck.eq(0)
+        with m.If(sample_stuck):
+            m.d.sync += sweep_stuck.eq(sweep_stuck | self.stuck)
+
+        def start_sweep():
+            return goto_block(0, 0, 0) + [sweep_changed.eq(0), sweep_stuck.eq(0)]
+
+        with m.FSM(name="control") as fsm:
+            with m.State("IDLE"):
+                with m.If(self.start):
+                    m.next = "START"
+                with m.Elif(self.decide):
+                    m.next = "READ_E0"
+
+            with m.State("START"):
+                # Not counted: the run's cycle 0 is the first clear cycle.
+                m.d.sync += [cycles.eq(0), block_iterations.eq(0), sweeps.eq(0),
+                             events.eq(0), level.eq(0), p.eq(levels[0]), rising.eq(1),
+                             tainted.eq(0), stuck_any.eq(0), status.eq(STATUS["running"])]
+                m.d.sync += goto_block(0, 0, 0) + [clearing.eq(1)]
+                m.next = "E0"
+
+            # -- block entry (clear passes and iterations) ----------------------------------
+            with m.State("BOUNDARY"):
+                m.d.comb += counting.eq(1)
+                with m.If(incoming.r_rdy & rising & head_raising):
+                    m.d.comb += take_event(incoming, src_data=incoming.r_data)
+                    m.d.sync += latch_event(incoming.r_data) + [ret_held.eq(0)]
+                    m.next = "EV1"
+                with m.Elif(incoming.r_rdy):
+                    # Hold: one cycle, then look again.
+                    m.d.comb += incoming.r_en.eq(1)
+                    with m.If(head_raising):
+                        m.d.comb += held_raise.w_en.eq(1)
+                    with m.Else():
+                        m.d.comb += held_lower.w_en.eq(1)
+                with m.Else():
+                    m.d.comb += bus.enter.eq(1)
+                    m.d.sync += [its.eq(0), k.eq(0)]
+                    m.next = "E1"
+            with m.State("E0"):                  # entry without event check (clear pass)
+                m.d.comb += [counting.eq(1), bus.enter.eq(1)]
+                m.d.sync += [its.eq(0), k.eq(0)]
+                m.next = "E1"
+            with m.State("E1"):
+                m.d.comb += [counting.eq(1), node.load_sat.eq(1)]
+                m.next = "E2"
+            with m.State("E2"):
+                m.d.comb += [counting.eq(1), node.load_flag.eq(1), bus.restart.eq(1)]
+                m.next = "PASS"
+
+            # -- a pass: p + 2 cycles; the cycle after an iteration decides ----------------
+            with m.State("PASS"):
+                m.d.comb += counting.eq(1)
+                decide = (k == 0) & (its != 0) & ~clearing
+                m.d.comb += [
+                    node.bit.eq((k < p) & ~clearing),
+                    node.first.eq(k == 0),
+                    node.write.eq(k >= 2),
+                    bus.restart.eq(k == bus.precision + 1),
+                    node.latch.eq(decide),
+                    self.pass_start.eq((k == 0) & ~clearing),
+                ]
+                with m.If(k == bus.precision + 1):
+                    m.d.sync += k.eq(0)
+                    with m.If(clearing):
+                        # Clear pass done: next block, or the first level.
+                        with m.If(last_block):
+                            m.d.sync += [clearing.eq(0), level.eq(0), p.eq(levels[0])]
+                            m.next = "LEVEL"
+                        with m.Else():
+                            m.d.sync += next_block()
+                            m.next = "E0"
+                    with m.Else():
+                        m.d.sync += [its.eq(its + 1), block_iterations.eq(block_iterations + 1)]
+                with m.Else():
+                    m.d.sync += k.eq(k + 1)
+                with m.If(decide):
+                    with m.If(its == 1):
+                        m.d.sync += sample_stuck.eq(1)
+                        with m.If(self.changed):
+                            m.d.sync += sweep_changed.eq(1)
+                    with m.If(~self.changed | (its == c.iters)):
+                        with m.If(last_block):
+                            m.next = "SWEEP_END"
+                        with m.Else():
+                            m.d.sync += next_block()
+                            m.next = "BOUNDARY"
+
+            with m.State("LEVEL"):
+                m.d.comb += counting.eq(1)
+                m.d.sync += start_sweep() + [rising.eq(1)]
+                m.next = "BOUNDARY"
+
+            with m.State("SWEEP_END"):
+                m.d.comb += counting.eq(1)
+                m.d.sync += sweeps.eq(sweeps + 1)
+                stuck_now = sweep_stuck | sample_stuck & self.stuck
+                with m.If(sweep_changed):
+                    m.d.sync += start_sweep()
+                    m.next = "BOUNDARY"
+                with m.Else():
+                    m.d.sync += stuck_any.eq(stuck_now)
+                    with m.If(held_raise.r_rdy):
+                        m.next = "HELD_RAISE"
+                    with m.Elif(held_lower.r_rdy):
+                        m.next = "HELD_LOWER"
+                    with m.Elif(~stuck_now):
+                        m.d.sync += status.eq(STATUS["complete"])
+                        m.next = "DONE"
+                    with m.Elif(level + 1 < n_levels):
+                        m.d.sync += [level.eq(level + 1), p.eq(levels[level + 1])]
+                        m.next = "LEVEL"
+                    with m.Elif(tainted):
+                        # Values came down from above: restart from zero, first level.
+                        m.d.sync += goto_block(0, 0, 0) + [clearing.eq(1), tainted.eq(0)]
+                        m.next = "E0"
+                    with m.Else():
+                        m.d.sync += status.eq(STATUS["incomplete"])
+                        m.next = "DONE"
+
+            # -- held events, applied at a converged sweep -----------------------------------
+            for name, source, code in (("HELD_RAISE", held_raise, 1),
+                                       ("HELD_LOWER", held_lower, 2)):
+                with m.State(name):
+                    m.d.comb += [counting.eq(1)] + take_event(source, src_data=source.r_data)
+                    m.d.sync += latch_event(source.r_data) + [ret_held.eq(code)]
+                    if code == 2:
+                        m.d.sync += tainted.eq(1)
+                    m.next = "EV1"
+
+            with m.State("DONE"):
+                with m.If(incoming.r_rdy):
+                    # Restart at this precision, rising or falling by the event's kind.
+                    m.d.comb += [counting.eq(1)] + take_event(incoming, src_data=incoming.r_data)
+                    m.d.sync += latch_event(incoming.r_data) + [
+                        ret_held.eq(0), rising.eq(head_raising), status.eq(STATUS["running"])]
+                    with m.If(~head_raising):
+                        m.d.sync += tainted.eq(1)
+                    m.d.sync += start_sweep()
+                    m.next = "EV1"
+                with m.Elif(self.start):
+                    m.next = "START"
+                with m.Elif(self.decide):
+                    m.next = "READ_E0"
+
+            # -- event engine: EV0 was the cycle that took the event --------------------------
+            with m.State("EV1"):
+                m.d.comb += [counting.eq(1), self.ram_active.eq(1),
+                             ram.addr.eq(ev_base + c.sat_address)]
+                m.d.sync += ev_const.eq(rdata_bit)
+                m.next = "EV2"
+            with m.State("EV2"):
+                m.d.comb += [counting.eq(1), self.ram_active.eq(1)]
+                m.d.sync += [ev_sat.eq(rdata_bit), word.eq(0)]
+                m.next = "EV_READ"
+            with m.State("EV_READ"):
+                m.d.comb += [counting.eq(1), self.ram_active.eq(1),
+                             ram.addr.eq(ev_base + word)]
+                m.next = "EV_WRITE"
+            with m.State("EV_WRITE"):
+                m.d.comb += [counting.eq(1), self.ram_active.eq(1),
+                             ram.addr.eq(ev_base + word), ram.wdata.eq(new_word), ram.we.eq(1)]
+                m.d.sync += word.eq(word + 1)
+                with m.If(word == c.flag_address):
+                    with m.If((ret_held == 1) & held_raise.r_rdy):
+                        m.next = "HELD_RAISE"
+                    with m.Elif((ret_held == 2) & held_lower.r_rdy):
+                        m.next = "HELD_LOWER"
+                    with m.Else():
+                        with m.If(ret_held == 1):
+                            m.d.sync += start_sweep() + [rising.eq(1)]
+                        with m.Elif(ret_held == 2):
+                            m.d.sync += start_sweep() + [rising.eq(0)]
+                        m.next = "BOUNDARY"
+                with m.Else():
+                    m.next = "EV_READ"
+
+            # -- read-only pass over the robot's block (decision when stopped) ---------------
+            with m.State("READ_E0"):
+                m.d.comb += bus.enter.eq(1)
+                m.d.sync += [reading.eq(1), k.eq(0), block.eq(self.robot_block),
+                             brow.eq(self.robot_block // c.blocks[1]),
+                             bcol.eq(self.robot_block % c.blocks[1])]
+                m.d.comb += bus.base.eq(self.robot_block * wpb)
+                m.next = "READ_E1"
+            with m.State("READ_E1"):
+                m.d.comb += node.load_sat.eq(1)
+                m.next = "READ_E2"
+            with m.State("READ_E2"):
+                m.d.comb += [node.load_flag.eq(1), bus.restart.eq(1)]
+                m.next = "READ_PASS"
+            with m.State("READ_PASS"):
+                m.d.comb += [node.bit.eq(k < p), node.first.eq(k == 0),
+                             self.pass_start.eq(k == 0)]
+                with m.If(k == p + 1):
+                    m.d.sync += [k.eq(0), reading.eq(0)]
+                    m.next = "STOPPED"
+                with m.Else():
+                    m.d.sync += k.eq(k + 1)
+            with m.State("STOPPED"):
+                m.next = "DONE"
+                with m.If(status == STATUS["idle"]):
+                    m.next = "IDLE"
+        m.d.comb += self.stopped.eq(fsm.ongoing("IDLE") | fsm.ongoing("DONE"))
+        return m

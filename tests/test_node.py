@@ -1,0 +1,122 @@
+"""One node against hand-computed bit streams (Update, Stable, Maximum, Saturation)."""
+
+import pytest
+from amaranth.sim import Simulator
+
+from hdl.node import Node
+from hdl.params import HarmonicConfig
+
+CONFIG = HarmonicConfig(array=(3, 6), blocks=(1, 1), pmax=16)
+
+
+def node_iteration(p, own, nbs, *, flag=None, sat=None, sel=None):
+    """Drive one iteration as the controller does; return what the node wrote and flagged.
+
+    ``own`` is the node's stored value (RAM bits), ``nbs`` the (N, E, S, W) values. With
+    ``flag``/``sat`` the node first goes through a block entry (E1: Sat, E2: flag). ``sel``
+    pulses the Saturation order with ``sat_in = sel`` before the iteration.
+    """
+    dut = Node(CONFIG)
+    out = {"written": [], "sent": []}
+
+    async def bench(ctx):
+        if flag is not None:
+            ctx.set(dut.ram.ldata, sat)
+            ctx.set(dut.ctrl.load_sat, 1)
+            await ctx.tick()
+            ctx.set(dut.ctrl.load_sat, 0)
+            ctx.set(dut.ram.ldata, flag)
+            ctx.set(dut.ctrl.load_flag, 1)
+            await ctx.tick()
+            ctx.set(dut.ctrl.load_flag, 0)
+        if sel is not None:
+            ctx.set(dut.sel, 1)
+            ctx.set(dut.sat_in, sel)
+            await ctx.tick()
+            ctx.set(dut.sel, 0)
+        links = (dut.north, dut.east, dut.south, dut.west)
+        for k in range(p + 2):
+            ctx.set(dut.ctrl.bit, k < p)
+            ctx.set(dut.ctrl.first, k == 0)
+            ctx.set(dut.ctrl.write, k >= 2)
+            ctx.set(dut.ram.rdata, (own >> k) & 1 if k < p else 0)
+            for link, v in zip(links, nbs):
+                ctx.set(link.bit, (v >> k) & 1 if k < p else 0)
+            out["sent"].append(ctx.get(dut.out.bit))
+            if k >= 2:
+                out["written"].append(ctx.get(dut.ram.wdata))
+            await ctx.tick()
+        for name in ("bit", "first", "write"):
+            ctx.set(getattr(dut.ctrl, name), 0)
+        ctx.set(dut.ctrl.latch, 1)
+        out["changed"] = ctx.get(dut.changed)
+        await ctx.tick()
+        ctx.set(dut.ctrl.latch, 0)
+        out["stuck"] = ctx.get(dut.stuck)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    return out
+
+
+def test_update_divides_by_four():
+    # 15 + 3 + 0 + 1 = 19 = 0b10011, >> 2 = 4 = 0b0100 -> written LSB first 0, 0, 1, 0.
+    out = node_iteration(4, own=5, nbs=(15, 3, 0, 1))
+    assert out["written"] == [0, 0, 1, 0]
+    assert out["sent"] == [1, 0, 1, 0, 0, 0]      # own value 5 = 0b0101, then two zeros
+    assert out["changed"] == 1                    # 4 != 5
+    assert out["stuck"] == 0                      # north (15) > 5
+
+
+def test_stable_and_stuck():
+    # Neighbours 6, 6, 6, 2: sum 20, >> 2 = 5 = own value -> unchanged; 6 > 5 -> not stuck.
+    # Then a local maximum: neighbours 2, 3, 4, 4 all below 5 -> stuck.
+    out = node_iteration(4, own=5, nbs=(6, 6, 6, 2))
+    assert out["written"] == [1, 0, 1, 0]
+    assert (out["changed"], out["stuck"]) == (0, 0)
+    out = node_iteration(4, own=5, nbs=(2, 3, 4, 4))
+    assert out["written"] == [1, 1, 0, 0]          # 13 >> 2 = 3
+    assert (out["changed"], out["stuck"]) == (1, 1)
+
+
+def test_equal_neighbours_are_not_greater():
+    # All neighbours equal to the node: "strictly greater" fails -> stuck.
+    out = node_iteration(6, own=37, nbs=(37, 37, 37, 37))
+    assert out["written"] == [1, 0, 1, 0, 0, 1]    # 148 >> 2 = 37
+    assert (out["changed"], out["stuck"]) == (0, 1)
+
+
+def test_wide_word_full_carry():
+    # Four all-ones 8-bit words: sum 1020 = 0b1111111100, >> 2 = 255.
+    out = node_iteration(8, own=0, nbs=(255,) * 4)
+    assert out["written"] == [1] * 8
+    assert (out["changed"], out["stuck"]) == (1, 0)
+
+
+@pytest.mark.parametrize("sat,written", [(1, [1, 1, 1, 1, 1]), (0, [0] * 5)],
+                         ids=["goal", "obstacle"])
+def test_constant_node_writes_sat(sat, written):
+    # A constant node sends and writes Sat whatever the RAM and the neighbours say, never
+    # changes (its RAM holds Sat repeated) and is never stuck.
+    own = 31 if sat else 0
+    out = node_iteration(5, own=own ^ 0b10101, nbs=(31, 0, 7, 9), flag=1, sat=sat)
+    assert out["written"] == written
+    assert out["sent"] == [sat] * 5 + [0, 0]
+    assert out["stuck"] == 0
+    out = node_iteration(5, own=own, nbs=(31, 0, 7, 9), flag=1, sat=sat)
+    assert out["changed"] == 0
+
+
+def test_free_node_after_entry_and_sel():
+    out = node_iteration(4, own=5, nbs=(15, 3, 0, 1), flag=0, sat=1)
+    assert out["written"] == [0, 0, 1, 0]          # flag 0: Sat is ignored
+    out = node_iteration(4, own=5, nbs=(15, 3, 0, 1), sel=1)
+    assert out["written"] == [1, 1, 1, 1]          # Sel with Sat = 1: goal from now on
+    assert out["sent"] == [1, 1, 1, 1, 0, 0]
+
+
+def test_constructor_check():
+    with pytest.raises(TypeError, match="HarmonicConfig, not 3"):
+        Node(3)

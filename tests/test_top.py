@@ -1,0 +1,106 @@
+"""The whole design in Amaranth's simulator, driven through the host bus only."""
+
+import numpy as np
+import pytest
+from amaranth.sim import Simulator
+
+from hdl.host import ID_VALUE, REGISTERS
+from hdl.params import HarmonicConfig
+from hdl.top import HarmonicTop
+from sim import bignum, golden, mapgen
+from sim.amaranth_host import AmaranthHost, load_items, unpack_values, value_addresses
+
+SMALL = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(2, 2), pmax=24,
+                       schedule=(8, 16, 24), iters=3)
+
+
+def _problem(config, seed=1, middle=True):
+    er, ec = config.env_shape
+    grid = mapgen.random_obstacles(er, ec - 1, 0.15, seed=seed)
+    ys, xs = np.nonzero(grid.free)
+    i = len(xs) // 2 if middle else -1
+    return golden.prepare(grid.free, [(int(xs[i]), int(ys[i]))], config)
+
+
+def rtl_run(config, problem, events=()):
+    """Load, start, (events at given clocks), wait, read everything back."""
+    dut = HarmonicTop(config)
+    out = {}
+
+    async def bench(ctx):
+        host = AmaranthHost(ctx, dut.bus)
+        out["id"] = await host.read(REGISTERS["ID"])
+        await host.write_many(load_items(config, problem.const, problem.sat))
+        await host.write(REGISTERS["CONTROL"], 1)
+        accepted, clock = [], 0
+        for at, kind, x, y in events:
+            await ctx.tick().repeat(max(1, at - clock))
+            await host.event(kind, x, y)
+            await ctx.tick().repeat(2)
+            accepted.append((await host.read(REGISTERS["EVENT_CYCLE"]), kind, x, y))
+            clock = at + 6
+        status = await host.wait_done()
+        lo, hi, iters, sweeps, applied = await host.read_many(
+            [REGISTERS[n] for n in ("CYCLES_LO", "CYCLES_HI", "BLOCK_ITERATIONS", "SWEEPS",
+                                    "EVENTS")])
+        p = status >> 16
+        words = {}
+        for b, k, addrs in value_addresses(config, p):
+            words[(b, k)] = await host.read_many(addrs)
+        values, flags = unpack_values(config, words, config.env_shape)
+        out.update(status=("complete", "incomplete")[(status & 3) - 2], precision=p,
+                   cycles=lo | hi << 32, block_iterations=iters, sweeps=sweeps,
+                   events_applied=applied, values=values, flags=flags, events=accepted)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    return out
+
+
+def golden_run(config, problem, accepted=()):
+    model = golden.GoldenModel(config, problem,
+                               [golden.Event(int(c), k, x, y) for c, k, x, y in accepted])
+    r = model.run()
+    return model, r
+
+
+def _same(rtl, model, r):
+    assert rtl["id"] == ID_VALUE
+    assert (rtl["status"], rtl["precision"]) == (r.status, r.precision)
+    assert (rtl["sweeps"], rtl["block_iterations"]) == (r.sweeps, r.block_iterations)
+    assert rtl["events_applied"] == r.events_applied
+    assert rtl["cycles"] == r.cycles
+    assert np.array_equal(rtl["values"], bignum.to_ints(r.values))
+    assert np.array_equal(rtl["flags"], model.const)
+
+
+def test_top_runs_four_blocks_to_completion_like_the_golden_model():
+    problem = _problem(SMALL)
+    rtl = rtl_run(SMALL, problem)
+    model, r = golden_run(SMALL, problem)
+    assert r.status == "complete" and r.precision == 24
+    _same(rtl, model, r)
+
+
+def test_top_reports_incomplete_like_the_golden_model():
+    problem = _problem(SMALL, seed=2, middle=False)
+    rtl = rtl_run(SMALL, problem)
+    model, r = golden_run(SMALL, problem)
+    assert r.status == "incomplete"
+    _same(rtl, model, r)
+
+
+def test_top_events_match_the_golden_model_replay():
+    problem = _problem(SMALL, seed=4, middle=False)
+    free = ~problem.const
+    ys, xs = np.nonzero(free)
+    goal = problem.goals[0]
+    events = [(900, "set_obstacle", int(xs[3]), int(ys[3])),
+              (1500, "clear_goal", *goal),
+              (1510, "set_goal", int(xs[len(xs) // 2]), int(ys[len(xs) // 2]))]
+    rtl = rtl_run(SMALL, problem, events)
+    model, r = golden_run(SMALL, problem, rtl["events"])
+    assert r.events_applied == 3
+    _same(rtl, model, r)
