@@ -82,6 +82,12 @@ def _build(config: HarmonicConfig, sim: str, env: dict, quiet: bool):
     try:
         runner = get_runner(sim)
         kwargs = {"timescale": ("1ns", "1ps")}
+        if sim == "icarus":
+            # cocotb compiles with -g2012, under which Icarus 11 initialises the registers
+            # before the combinational always @* blocks first run, so Amaranth's
+            # combinational logic stays X until an input changes; -g2005 (last flag wins)
+            # restores the time-0 evaluation.
+            kwargs["build_args"] = ["-g2005"]
         if sim == "verilator":
             kwargs["build_args"] = ["-Wno-fatal", "-O3"]
         runner.build(sources=[build / "top.v"], hdl_toplevel="top", build_dir=build,
@@ -150,7 +156,8 @@ def _run_test(sim, build, work, env) -> int:
     code = (
         "from cocotb_tools.runner import get_runner\n"
         f"r = get_runner({sim!r})\n"
-        f"r.test(test_module='sim.bench_top', hdl_toplevel='top', build_dir={str(build)!r}, "
+        f"r.test(test_module='sim.bench_top', hdl_toplevel='top', hdl_toplevel_lang='verilog', "
+        f"build_dir={str(build)!r}, "
         f"test_dir={str(work)!r}, results_xml={str(work / 'results.xml')!r}, "
         f"timescale=('1ns', '1ps'), log_file={str(work / 'sim.log')!r})\n")
     proc = subprocess.run([sys.executable, "-c", code], env=env, cwd=work,

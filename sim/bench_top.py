@@ -22,7 +22,7 @@ from cocotb.triggers import ClockCycles, FallingEdge
 from cocotb.utils import get_sim_time
 
 from hdl.control import EVENT_CODES
-from hdl.host import REGISTERS, ram_address
+from hdl.host import ID_VALUE, REGISTERS, ram_address
 from hdl.params import POSITION_FRACTION, HarmonicConfig
 
 
@@ -144,7 +144,13 @@ async def run_job(dut):
     dut.rst.value = 0
     t_wall = time.perf_counter()
 
-    await host.write_many(_load_words(config, job["const"], job["sat"]))
+    ident = await host.read(REGISTERS["ID"])
+    assert ident == ID_VALUE, f"ID register reads {ident:#x}"
+    load = _load_words(config, job["const"], job["sat"])
+    await host.write_many(load)
+    back = await host.read_many([a for a, _ in load])
+    bad = [(hex(a), d, b) for (a, d), b in zip(load, back) if b != d]
+    assert not bad, f"map words read back differ: {bad[:4]}"
     await host.write(REGISTERS["CONTROL"], 1)
     clock = 0
     accepted = []
