@@ -92,7 +92,7 @@ def discrete_path(values: np.ndarray, goal: np.ndarray, start: tuple[int, int]) 
 
 
 def robot_path(values: np.ndarray, free: np.ndarray, goal: np.ndarray, start: tuple[int, int],
-               *, step: float = 0.25, max_steps: int | None = None) -> Path:
+               *, step: float = 0.25, max_steps: int | None = None, decider=None) -> Path:
     """Continuous path following the decision module's direction from ``start``.
 
     Parameters
@@ -107,8 +107,18 @@ def robot_path(values: np.ndarray, free: np.ndarray, goal: np.ndarray, start: tu
         Step length in cells.
     max_steps : int, optional
         Default: 8 steps per cell of the map.
+    decider : callable, optional
+        ``decider(x, y)`` gives the decision (``valid``, ``dx``, ``dy``) at node ``(x, y)``;
+        default :func:`sim.decision.decide` on ``values`` (e.g. the simulated hardware's
+        decisions read through the host interface instead).
     """
     from sim.decision import decide
+
+    def default_decider(x, y):
+        return decide(values[y, x], _value(values, x + 1, y), _value(values, x, y - 1),
+                      _value(values, x - 1, y), _value(values, x, y + 1))
+
+    decider = decider or default_decider
 
     rows, cols = values.shape
     px, py = start[0] + 0.5, start[1] + 0.5
@@ -120,8 +130,7 @@ def robot_path(values: np.ndarray, free: np.ndarray, goal: np.ndarray, start: tu
             path.reached, path.goal = True, (x, y)
             path.points.append((x + 0.5, y + 0.5))  # end at the goal node, as the scenarios do
             return path
-        d = decide(values[y, x], _value(values, x + 1, y), _value(values, x, y - 1),
-                   _value(values, x - 1, y), _value(values, x, y + 1))
+        d = decider(x, y)
         moved = False
         if d.valid:
             norm = math.hypot(d.dx, d.dy)
