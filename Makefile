@@ -11,7 +11,7 @@ DEMO   ?= build/demo
 
 export PYTHONWARNINGS ?= error::DeprecationWarning:amaranth
 
-.PHONY: help venv test test-slow demo synth bench report clean check-iverilog
+.PHONY: help venv test test-slow demo synth bench report report-quick clean check-iverilog
 
 help:
 	@echo "make demo       plan on a bundled real map, write the picture (build/demo)"
@@ -19,6 +19,7 @@ help:
 	@echo "make test-slow  the large simulations too"
 	@echo "make synth      Yosys Virtex-4 area of one node and one cluster"
 	@echo "make bench      speed benchmarks (JSON + table in build/bench)"
+	@echo "make report     rerun the paper's experiments (build/report/report.md, ~5 min)"
 	@echo "make clean      remove build outputs and the virtual environment"
 
 $(STAMP): pyproject.toml
@@ -39,10 +40,18 @@ test: $(STAMP) check-iverilog
 test-slow: $(STAMP) check-iverilog
 	$(PY) -m pytest -q -n $(JOBS) -m slow
 
-demo: $(STAMP)
+# The main job on bundled defaults: plan on a real map (the paper's Fig. 1), generate the
+# paper's design (Verilog + Virtex-4 ISE project), run the hardware in cocotb on a real map.
+demo: $(STAMP) check-iverilog
 	$(BIN)/harmonic plan examples/maps/movingai/den009d.map \
-	  --goal 12,28 --goal 41,7 --spread 6 --out $(DEMO)
-	@echo "demo: picture $(DEMO)/potential.png, summary $(DEMO)/summary.json"
+	  --goal 12,28 --goal 41,7 --spread 6 --out $(DEMO)/plan
+	$(BIN)/harmonic generate --out $(DEMO)/design
+	$(BIN)/harmonic simulate examples/maps/movingai/lak105d.map --goal 24,8 --goal 2,20 \
+	  --start 1,1 --start 17,22 --array 12x18 --pmax 96 --sim icarus --out $(DEMO)/simulate
+	@echo
+	@echo "demo: planner picture   $(DEMO)/plan/potential.png (summary.json next to it)"
+	@echo "      design (66x72 array, 2x2 blocks, pmax 255): $(DEMO)/design/top.v, ISE project $(DEMO)/design/ise/"
+	@echo "      hardware vs golden model on lak105d: $(DEMO)/simulate/summary.json"
 
 synth: $(STAMP)
 	$(PY) -m gen.synth --unit node
@@ -50,6 +59,12 @@ synth: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m sim.bench --out build/bench
+
+report: $(STAMP)
+	$(BIN)/harmonic report --out build/report
+
+report-quick: $(STAMP)
+	$(BIN)/harmonic report --quick --out build/report-quick
 
 clean:
 	rm -rf build sim_build $(VENV) *.egg-info

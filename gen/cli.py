@@ -351,6 +351,14 @@ def cmd_simulate(args) -> int:
                              quiet=args.quiet)
 
 
+def cmd_report(args) -> int:
+    from sim import report
+
+    argv = ["--out", args.out] + (["--quick"] if args.quick else []) + (
+        ["--only", args.only] if args.only else [])
+    return report.main(argv)
+
+
 # -- entry point -----------------------------------------------------------------------------
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="harmonic", description=__doc__.splitlines()[0])
@@ -388,11 +396,13 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", required=True, metavar="DIR")
     sim.add_argument("-q", "--quiet", action="store_true")
     sim.set_defaults(func=cmd_simulate)
+
+    rep = sub.add_parser("report", help="rerun the paper's experiments into DIR/report.md")
+    rep.add_argument("--out", required=True, metavar="DIR")
+    rep.add_argument("--quick", action="store_true", help="tiny sizes (checks the pipeline)")
+    rep.add_argument("--only", metavar="NAME,...", help="run only these experiments")
+    rep.set_defaults(func=cmd_report)
     return p
-
-
-class _Parser(argparse.ArgumentParser):
-    pass
 
 
 def main(argv=None) -> int:

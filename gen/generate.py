@@ -72,7 +72,7 @@ def generate(config: HarmonicConfig, out_dir, *, unit: str = "top", quiet: bool 
         report["verilog_bytes"] = path.stat().st_size
     elif unit == "top":
         from gen.ise import write_ise_project
-        from hdl.border import Border
+        from hdl.border import border_rams
         _say(quiet, f"generating the whole design: {config.describe()}")
         t0 = time.perf_counter()
         text = design_verilog(config, "top")
@@ -92,7 +92,7 @@ def generate(config: HarmonicConfig, out_dir, *, unit: str = "top", quiet: bool 
             report["files"].append(ucf.name)
         report["block_rams"] = {
             "clusters": config.n_clusters,
-            "border": Border(config).n_rams,
+            "border": border_rams(config),
             "paper": {"clusters": 264, "border": 24},
         }
         from hdl.host import REGISTERS, address_width

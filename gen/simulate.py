@@ -29,6 +29,8 @@ __all__ = ["SIMULATORS", "cache_dir", "simulator_env", "run_hardware", "compare"
            "SimulationError"]
 
 SIMULATORS = ("icarus", "verilator")
+#: Maps with at most this many free cells get the hardware's decision at every free node.
+HARDWARE_DECISION_CELLS = 600
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -222,6 +224,13 @@ def compare_decisions(values, hw_decisions) -> list[str]:
     return diffs
 
 
+class _HwDecision:
+    """A decision read from the hardware (what :func:`sim.trajectory.robot_path` needs)."""
+
+    def __init__(self, valid, dx, dy):
+        self.valid, self.dx, self.dy = valid, dx, dy
+
+
 def simulate(config, grid, goals, starts, sim, staging, *, quiet=False) -> int:
     """The ``harmonic simulate`` command (after the command line has checked its input)."""
     from gen.cli import UsageError, _write_plan
@@ -233,23 +242,33 @@ def simulate(config, grid, goals, starts, sim, staging, *, quiet=False) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     rows, cols = grid.free.shape
-    decide_cells = [tuple(s) for s in starts]
+    free_cells = [(int(x), int(y)) for y, x in zip(*np.nonzero(~problem.const[:rows, :cols]))]
+    # Small maps: read the hardware's decision at every free node, and drive the robots
+    # with them; large maps: only at the starts (the robots then use the golden decision
+    # function on the hardware's values, which the decision check holds equal).
+    all_cells = len(free_cells) <= HARDWARE_DECISION_CELLS
+    decide_cells = free_cells if all_cells else [tuple(s) for s in starts]
     if not quiet:
         print(f"harmonic simulate {grid.name} on {sim}: {config.describe()}", file=sys.stderr)
     t0 = time.perf_counter()
     try:
-        hw = run_hardware(config, problem.const, problem.sat, decide=[], sim=sim, quiet=quiet)
+        hw = run_hardware(config, problem.const, problem.sat, decide=decide_cells, sim=sim,
+                          quiet=quiet)
     except SimulationError as exc:
         raise UsageError(str(exc)) from None
     seconds = time.perf_counter() - t0
     model, ref = golden_replay(config, problem, hw["events"])
     diffs = compare(config, model, ref, hw)
+    diffs += compare_decisions(hw["values"][:rows, :cols], hw["decisions"])
+    table = {(d["x"], d["y"]): _HwDecision(bool(d["valid"]), d["dx"], d["dy"])
+             for d in hw["decisions"]}
     values = bignum.from_ints(hw["values"][:rows, :cols], hw["precision"])
     ints = hw["values"][:rows, :cols]
     goal_mask = problem.sat[:rows, :cols]
     free = ~problem.const[:rows, :cols] | goal_mask
-    paths = [(discrete_path(ints, goal_mask, s), robot_path(ints, free, goal_mask, s))
-             for s in starts]
+    decider = (lambda x, y: table[(x, y)]) if all_cells else None
+    paths = [(discrete_path(ints, goal_mask, s),
+              robot_path(ints, free, goal_mask, s, decider=decider)) for s in starts]
     summary = {
         "map": grid.name, "simulator": sim, "match": not diffs, "differences": diffs,
         "status": hw["status"], "precision": hw["precision"], "schedule": list(config.schedule),
@@ -257,6 +276,8 @@ def simulate(config, grid, goals, starts, sim, staging, *, quiet=False) -> int:
         "cycles": hw["cycles"], "golden_cycles": ref.cycles,
         "simulated_clocks": hw["sim_clocks"], "simulation_seconds": round(seconds, 2),
         "cycles_per_second": round(hw["sim_clocks"] / max(hw["sim_seconds"], 1e-9)),
+        "decisions_checked": len(hw["decisions"]),
+        "robot_decisions": "hardware" if all_cells else "golden, on the hardware's values",
         "free": problem.n_free, "unreachable": int(problem.unreachable.sum()),
         "stuck": int(golden.stuck_mask(bignum.from_ints(hw["values"], hw["precision"]),
                                        problem.const, hw["precision"]).sum()),

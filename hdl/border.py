@@ -23,7 +23,12 @@ from hdl.counters import Counters
 from hdl.links import ControlBus
 from hdl.params import RAM_DEPTH, RAM_WIDTH, HarmonicConfig
 
-__all__ = ["Border", "SIDES"]
+__all__ = ["Border", "SIDES", "border_rams"]
+
+
+def border_rams(config: HarmonicConfig) -> int:
+    """Block RAMs of the border nodes: 18 border nodes per RAM on each side."""
+    return 2 * (-(-config.cols // RAM_WIDTH)) + 2 * (-(-config.rows // RAM_WIDTH))
 
 #: Border sides: (name, length attribute, source edge, block step to the slot written).
 SIDES = (
@@ -87,8 +92,7 @@ class Border(wiring.Component):
     @property
     def n_rams(self) -> int:
         """Block RAMs used by the border nodes."""
-        c = self.config
-        return 2 * (-(-c.cols // RAM_WIDTH)) + 2 * (-(-c.rows // RAM_WIDTH))
+        return border_rams(self.config)
 
     def elaborate(self, platform):
         m = Module()

@@ -33,8 +33,7 @@ def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarr
     side = 8.0 / max(rows, cols)
     fig, ax = plt.subplots(figsize=(max(3.0, cols * side) + 1.6, max(3.0, rows * side) + 0.8),
                            dpi=110)
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("#202020")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="#202020")
     im = ax.imshow(shown, cmap=cmap, vmin=vmin, vmax=0.0, interpolation="nearest",
                    extent=(0, cols, rows, 0))
     cb = fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
