@@ -29,6 +29,10 @@ __all__ = ["SIMULATORS", "cache_dir", "simulator_env", "run_hardware", "compare"
            "SimulationError"]
 
 SIMULATORS = ("icarus", "verilator")
+#: Icarus build arguments: cocotb compiles with -g2012, under which Icarus 11 initialises the
+#: registers before Amaranth's combinational always @* blocks first run, so those stay X until
+#: an input changes; -g2005 (the last flag wins) restores the evaluation at time 0.
+ICARUS_ARGS = ["-g2005"]
 #: Maps with at most this many free cells get the hardware's decision at every free node.
 HARDWARE_DECISION_CELLS = 600
 ROOT = Path(__file__).resolve().parents[1]
@@ -85,11 +89,7 @@ def _build(config: HarmonicConfig, sim: str, env: dict, quiet: bool):
         runner = get_runner(sim)
         kwargs = {"timescale": ("1ns", "1ps")}
         if sim == "icarus":
-            # cocotb compiles with -g2012, under which Icarus 11 initialises the registers
-            # before the combinational always @* blocks first run, so Amaranth's
-            # combinational logic stays X until an input changes; -g2005 (last flag wins)
-            # restores the time-0 evaluation.
-            kwargs["build_args"] = ["-g2005"]
+            kwargs["build_args"] = ICARUS_ARGS
         if sim == "verilator":
             kwargs["build_args"] = ["-Wno-fatal", "-O3"]
         runner.build(sources=[build / "top.v"], hdl_toplevel="top", build_dir=build,

@@ -33,6 +33,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.cluster import Cluster, ClusterInstance
+from hdl.counters import attach_counters
 from hdl.links import ArrayHostLink, ControlBus, join_edges
 from hdl.params import MIN_PRECISION, HarmonicConfig
 
@@ -231,6 +232,7 @@ class BlockController(wiring.Component):
         sweeps = Signal(COUNTER_WIDTH)
         cycles = Signal(COUNTER_WIDTH)
 
+        attach_counters(m, config, ctrl)
         m.d.comb += [
             ctrl.base.eq(block * config.words_per_block),
             ctrl.precision.eq(p),

@@ -19,7 +19,6 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import memory, wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.counters import Counters
 from hdl.links import ControlBus
 from hdl.params import RAM_DEPTH, RAM_WIDTH, HarmonicConfig
 
@@ -49,7 +48,8 @@ class Border(wiring.Component):
     Members
     -------
     ctrl : In(ControlBus)
-        The same control bus as the clusters.
+        The same control bus as the clusters (its ``raddr``/``waddr`` address the border
+        RAMs too).
     block_row, block_col : In
         Block being computed (raster position).
     write_en : In(1)
@@ -98,9 +98,8 @@ class Border(wiring.Component):
         m = Module()
         c = self.config
         br, bc = c.blocks
-        m.submodules.counters = counters = Counters(c)
-        wiring.connect(m, wiring.flipped(self.ctrl), counters.ctrl)
         node = self.ctrl.node
+        raddr, w_addr = self.ctrl.raddr, self.ctrl.waddr
         self.memories = {}
 
         for side, length_attr, source, (di, dj) in SIDES:
@@ -119,8 +118,8 @@ class Border(wiring.Component):
             we = Signal(name=f"{side}_we")
             # The clear pass zeroes this block's own slot; otherwise write the neighbour's.
             m.d.comb += [
-                waddr.eq(Mux(self.clear, counters.waddr,
-                             counters.waddr + Const(delta % RAM_DEPTH, c.address_width))),
+                waddr.eq(Mux(self.clear, w_addr,
+                             w_addr + Const(delta % RAM_DEPTH, c.address_width))),
                 we.eq(node.write & (self.clear | self.write_en & exists)),
             ]
             src = getattr(self, source)
@@ -134,7 +133,7 @@ class Border(wiring.Component):
                 rd = mem.read_port()
                 wr = mem.write_port()
                 m.d.comb += [
-                    rd.addr.eq(counters.raddr),
+                    rd.addr.eq(raddr),
                     wr.addr.eq(waddr),
                     wr.en.eq(we),
                     wr.data.eq(Cat(src[i] & ~self.clear for i in range(lo, hi))),

@@ -1,9 +1,10 @@
 """A cluster: ``rows x cols`` nodes (3x6 by default) sharing one 1024 x 18 block RAM.
 
-Node ``(r, c)`` of the cluster owns bit ``r * cols + c`` of every RAM word. The cluster holds
-the paper's *Counters*: the read address ("R", the LSB-first pass) and the write address
-("W", two words behind). Both come from the control bus: the block base and the precision
-are run-time inputs, so one bitstream computes any block at any precision ``p <= pmax``.
+Node ``(r, c)`` of the cluster owns bit ``r * cols + c`` of every RAM word. The read address
+("R", the LSB-first pass) and the write address ("W", two words behind) come on the control
+bus from the array's one pair of *Counters* (:mod:`hdl.counters`; the paper has a pair per
+cluster); the block base and the precision are run-time inputs, so one bitstream computes any
+block at any precision ``p <= pmax``.
 
 RAM ports (one RAMB16 on Virtex-4)
 -----------------------------------
@@ -13,11 +14,8 @@ RAM ports (one RAMB16 on Virtex-4)
   address with the second read is what lets Yosys map the memory to a single true dual-port
   RAMB16 (``TOOLCHAIN.md``); three distinct addresses would need two.
 
-Addresses, for block base ``B`` and precision ``p`` (``top = B + pmax`` is the flag word)::
-
-    cycle      E0        E1        E2        k = 0 .. p-2    p-1, p    p + 1
-    raddr      -         -         top - p   R + 1           -         top - p
-    waddr      top - 1   top       -         W (writes at k = 2 .. p+1, bit k - 2)
+Port B takes the control bus's ``waddr`` while the controller owns it (``write``, ``enter``,
+``load_sat``) and the host's address otherwise; :mod:`hdl.counters` gives the timing.
 """
 
 from __future__ import annotations
@@ -114,33 +112,14 @@ class Cluster(wiring.Component):
         wr = mem.write_port()
         rb = mem.read_port()
 
-        # -- Counters -----------------------------------------------------------------------
-        top = Signal(aw)       # flag word of the block
-        start = Signal(aw)     # bit 0 of a value at the current precision
-        m.d.comb += [
-            top.eq(ctrl.base + config.flag_address),
-            start.eq(top - ctrl.precision),
-        ]
-        r_cnt = Signal(aw)
-        raddr = Signal(aw)
-        m.d.comb += raddr.eq(Mux(ctrl.restart, start, r_cnt + 1))
-        m.d.sync += r_cnt.eq(raddr)
-
-        w_cnt = Signal(aw)
-        with m.If(node_ctrl.first):
-            # r_cnt holds bit 0 here; the first write (bit 0) is two cycles later.
-            m.d.sync += w_cnt.eq(r_cnt)
-        with m.Elif(node_ctrl.write):
-            m.d.sync += w_cnt.eq(w_cnt + 1)
+        # -- Addresses: the array's one pair of Counters drives them (hdl/counters.py) ------
+        owned = Signal()       # the controller uses port B (pass writes, block entry reads)
         waddr = Signal(aw)
-        with m.If(node_ctrl.write):
-            m.d.comb += waddr.eq(w_cnt)
-        with m.Elif(ctrl.enter):
-            m.d.comb += waddr.eq(top - 1)
-        with m.Elif(node_ctrl.load_sat):
-            m.d.comb += waddr.eq(top)
-        with m.Else():
-            m.d.comb += waddr.eq(host.addr)
+        m.d.comb += [
+            owned.eq(node_ctrl.write | ctrl.enter | node_ctrl.load_sat),
+            waddr.eq(Mux(owned, ctrl.waddr, host.addr)),
+        ]
+        raddr = ctrl.raddr
 
         node_wdata = Signal(RAM_WIDTH)
         m.d.comb += [

@@ -26,6 +26,7 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import data, fifo, wiring
 from amaranth.lib.wiring import In, Out
 
+from hdl.counters import attach_counters
 from hdl.links import ArrayHostLink, ControlBus
 from hdl.params import RAM_WIDTH, HarmonicConfig
 
@@ -286,6 +287,9 @@ class Control(wiring.Component):
                                     (ram.rdata & ~(Const(1, RAM_WIDTH) << ev.bit))
                                     | (pattern.replicate(RAM_WIDTH) & (Const(1, RAM_WIDTH) << ev.bit)),
                                     ram.rdata))
+
+        # One pair of address counters for every RAM of the array.
+        attach_counters(m, c, bus)
 
         counting = Signal()
         with m.If(counting):

@@ -131,6 +131,12 @@ class ControlBus(wiring.Signature):
     restart : Out(1)
         The read address goes to bit 0 (``base + pmax - p``) instead of counting up: in
         ``E2`` and in cycle ``p + 1`` of every iteration.
+    raddr : Out(address_width)
+        Port A (read) address of every RAM: the R counter (:class:`hdl.counters.Counters`,
+        one for the whole array).
+    waddr : Out(address_width)
+        Port B address while the controller owns it (``node.write``, ``enter``,
+        ``node.load_sat``): the W counter, the Sat word, the flag word.
     node : Out(NodeControl)
         The strobes every node receives.
     """
@@ -143,6 +149,8 @@ class ControlBus(wiring.Signature):
             "precision": Out(config.precision_width),
             "enter": Out(1),
             "restart": Out(1),
+            "raddr": Out(config.address_width),
+            "waddr": Out(config.address_width),
             "node": Out(NodeControl()),
         })
 

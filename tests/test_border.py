@@ -4,6 +4,7 @@ import pytest
 from amaranth.sim import Simulator
 
 from hdl.border import Border
+from hdl.counters import WithCounters
 from hdl.params import HarmonicConfig
 
 CONFIG = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(2, 3), pmax=16,
@@ -63,7 +64,7 @@ def test_edges_go_to_the_opposite_border_of_the_neighbouring_block():
         result["right"] = await _pass(ctx, dut, config, 2, p, write=False)   # block (0, 2)
         result["other"] = await _pass(ctx, dut, config, 0, p, write=False)   # block (0, 0)
 
-    sim = Simulator(dut)
+    sim = Simulator(WithCounters(dut, config))
     sim.add_clock(1e-8)
     sim.add_testbench(bench)
     sim.run()
@@ -93,7 +94,7 @@ def test_no_slot_beyond_the_environment_is_written():
         result["b0"] = await _pass(ctx, dut, config, 0, 8, write=False)
         result["b1"] = await _pass(ctx, dut, config, 1, 8, write=False)
 
-    sim = Simulator(dut)
+    sim = Simulator(WithCounters(dut, config))
     sim.add_clock(1e-8)
     sim.add_testbench(bench)
     sim.run()

@@ -9,6 +9,7 @@ import pytest
 from amaranth.sim import Simulator
 
 from hdl.cluster import Cluster
+from hdl.counters import WithCounters
 from hdl.params import HarmonicConfig
 
 ROWS, COLS = 3, 6
@@ -101,7 +102,7 @@ def cluster_run(config, base, p, values, const, north_row, iterations):
         rec["final"] = np.array([sum(((w >> i) & 1) << k for k, w in enumerate(words))
                                  for i in range(ROWS * COLS)], dtype=object).reshape(ROWS, COLS)
 
-    sim = Simulator(dut)
+    sim = Simulator(WithCounters(dut, config))
     sim.add_clock(1e-8)
     sim.add_testbench(bench)
     sim.run()

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gen.simulate import ICARUS_ARGS
 from gen.verilog import write_unit
 from hdl.params import HarmonicConfig
 from sim import mapgen
@@ -57,8 +58,10 @@ def run_bench(tmp_path, name, p, *, pmax=128, iters=6, per_iteration=True):
     }))
     waves = os.environ.get("WAVES") == "1"
     runner = get_runner("icarus")
+    # -g2005: see gen/simulate.py (Icarus 11 leaves always @* blocks X at time 0 under
+    # the -g2012 that cocotb passes).
     runner.build(sources=[src], hdl_toplevel="array", build_dir=build,
-                 timescale=("1ns", "1ps"), waves=waves)
+                 timescale=("1ns", "1ps"), waves=waves, build_args=ICARUS_ARGS)
     pythonpath = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
     results = runner.test(hdl_toplevel="array", test_module="sim.bench_array",
                           build_dir=build, test_dir=build, waves=waves,
