@@ -11,13 +11,15 @@ DEMO   ?= build/demo
 
 export PYTHONWARNINGS ?= error::DeprecationWarning:amaranth
 
-.PHONY: help venv test test-slow demo synth bench report report-quick clean check-iverilog
+.PHONY: help venv test test-slow demo synth synth-top lint bench report report-quick clean check-iverilog
 
 help:
 	@echo "make demo       plan on a bundled real map, write the picture (build/demo)"
 	@echo "make test       the test suite (fast; needs Icarus Verilog)"
 	@echo "make test-slow  the large simulations too"
 	@echo "make synth      Yosys Virtex-4 area of one node and one cluster"
+	@echo "make synth-top  Yosys Virtex-4 area of the whole default design (~20 min)"
+	@echo "make lint       verilator -Wall lint of the default design"
 	@echo "make bench      speed benchmarks (JSON + table in build/bench)"
 	@echo "make report     rerun the paper's experiments (build/report/report.md, ~5 min)"
 	@echo "make clean      remove build outputs and the virtual environment"
@@ -56,6 +58,16 @@ demo: $(STAMP) check-iverilog
 synth: $(STAMP)
 	$(PY) -m gen.synth --unit node
 	$(PY) -m gen.synth --unit cluster
+
+# The whole default design (66x72, 2x2 blocks, pmax 255): about 20 minutes of Yosys.
+synth-top: $(STAMP)
+	$(BIN)/harmonic generate --out build/default -q
+	$(PY) -m gen.synth --verilog build/default/top.v --top top
+
+# verilator --lint-only -Wall on the default design, with the waivers of gen/verilator_lint.vlt
+lint: $(STAMP)
+	$(BIN)/harmonic generate --out build/default -q
+	$(PY) -m gen.lint build/default/top.v --top top
 
 bench: $(STAMP)
 	$(PY) -m sim.bench --out build/bench

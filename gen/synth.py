@@ -125,6 +125,9 @@ def synth_unit(config, unit: str, work_dir=None) -> dict:
 
 
 _PAPER = {"node": 26, "cluster": 458}
+#: XC4VLX160 resources (Xilinx DS112): 135,168 logic cells, 288 RAMB16.
+DEVICE_LOGIC_CELLS = 135_168
+DEVICE_RAMB16 = 288
 
 
 def _pair(text: str) -> tuple[int, int]:
@@ -144,27 +147,40 @@ def main(argv=None) -> int:
     parser.add_argument("--array", type=_pair, default=None, help="RxC nodes (array unit)")
     parser.add_argument("--cluster", type=_pair, default=(3, 6), help="RxC nodes per cluster")
     parser.add_argument("--json", action="store_true", help="print the counts as JSON")
+    parser.add_argument("--verilog", metavar="FILE",
+                        help="synthesise this file (e.g. a generated top.v) instead of a unit")
+    parser.add_argument("--top", default="top", help="top module of --verilog")
     args = parser.parse_args(argv)
     try:
-        config = HarmonicConfig(array=args.array or args.cluster, cluster=args.cluster,
-                                blocks=(1, 1), pmax=args.pmax)
-        result = synth_unit(config, args.unit)
+        if args.verilog:
+            args.unit = args.top
+            result = synth_xc4v(args.verilog, args.top, timeout=None)
+        else:
+            config = HarmonicConfig(array=args.array or args.cluster, cluster=args.cluster,
+                                    blocks=(1, 1), pmax=args.pmax)
+            result = synth_unit(config, args.unit)
     except (ValueError, TypeError, SynthError) as exc:
         print(f"gen.synth: {exc}", file=sys.stderr)
         return 2
     if args.json:
+        result.pop("cells", None)
         print(json.dumps(result, indent=2))
         return 0
     rows = [("LUT4 (LUT1..LUT4)", result["lut4"]), ("flip-flops", result["ff"]),
             ("RAMB16", result["ramb16"]), ("SRL16E", result["srl16e"]),
             ("MUXF5/6", result["muxf"]), ("MUXCY+XORCY", result["carry"]),
             ("logic cells max(LUT, FF+SRL)", result["logic_cells"])]
-    print(f"Yosys synth_xilinx -family xc4v, unit {args.unit}, pmax {args.pmax}, "
-          f"cluster {args.cluster[0]}x{args.cluster[1]} ({result['seconds']} s)")
+    what = args.verilog or f"unit {args.unit}, pmax {args.pmax}, " \
+        f"cluster {args.cluster[0]}x{args.cluster[1]}"
+    print(f"Yosys synth_xilinx -family xc4v, {what} ({result['seconds']} s)")
     for name, value in rows:
         print(f"  {name:<30} {value:>7}")
     if args.unit in _PAPER:
         print(f"  {'paper (ISE 9.2i), logic cells':<30} {_PAPER[args.unit]:>7}")
+    if args.verilog:
+        print(f"  {'XC4VLX160 logic cells':<30} {DEVICE_LOGIC_CELLS:>7}  "
+              f"({100 * result['logic_cells'] / DEVICE_LOGIC_CELLS:.0f} %; paper: 97 %)")
+        print(f"  {'XC4VLX160 RAMB16':<30} {DEVICE_RAMB16:>7}  (paper: 264 + 24)")
     return 0
 
 

@@ -1184,6 +1184,41 @@ def exp_blocks(ctx: Context) -> Section:
 # =============================================================================================
 # 6. Speed factor
 # =============================================================================================
+def simulated_cycle_check(quick: bool) -> list[dict]:
+    """Model cycles vs cycles counted by the simulated hardware on windows of real maps."""
+    import shutil as _shutil
+
+    from scipy import ndimage as _nd
+
+    from gen import simulate as gsim
+
+    if _shutil.which("iverilog") is None:
+        return [{"map": "-", "config": "-", "status": "not run: Icarus Verilog is missing "
+                 "(apt-get install iverilog)", "precision": None, "model_cycles": None,
+                 "simulated_cycles": None, "equal": None, "seconds": None}]
+    cases = [("random-32-32-10", (12, 24), (2, 2)), ("room-32-32-4", (18, 24), (3, 2))]
+    out = []
+    for name, (rows, cols), blocks in cases[:1] if quick else cases:
+        free = load_map(MOVINGAI / f"{name}.map").free[:rows, :cols].copy()
+        labels, _ = _nd.label(free)
+        biggest = np.bincount(labels.ravel())[1:].argmax() + 1
+        ys, xs = np.nonzero(labels == biggest)
+        goal = (int(xs[len(xs) // 2]), int(ys[len(xs) // 2]))
+        cfg = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=blocks, pmax=64,
+                             schedule=(16, 32, 48, 64), iters=4)
+        problem = golden.prepare(free, [goal], cfg)
+        t0 = time.perf_counter()
+        hw = gsim.run_hardware(cfg, problem.const, problem.sat, sim="icarus")
+        seconds = time.perf_counter() - t0
+        model, ref = gsim.golden_replay(cfg, problem, hw["events"])
+        out.append({"map": f"{name} [{rows}x{cols}]", "config": cfg.describe(),
+                    "status": hw["status"], "precision": hw["precision"],
+                    "model_cycles": ref.cycles, "simulated_cycles": hw["cycles"],
+                    "equal": hw["cycles"] == ref.cycles
+                    and not gsim.compare(cfg, model, ref, hw), "seconds": seconds})
+    return out
+
+
 def _paper_maze(quick: bool):
     """The 19008-node maze: 2 x 2 blocks of 66 x 72, a perfect maze that completes at 255."""
     if quick:
@@ -1341,6 +1376,14 @@ def exp_speed(ctx: Context) -> Section:
               ["part", "cycles"], [[k, v] for k, v in table["parts"].items()]
               + [["total", table["cycles"]]], "cycle_model"),
     ]
+    checks = simulated_cycle_check(q)
+    s.tables.append(Table(
+        "The cycle model against the simulated hardware (the generated Verilog of the whole "
+        "design under cocotb + Icarus, driven through its host bus; `gen.simulate`)",
+        ["map window", "configuration", "status", "final p", "model cycles",
+         "simulated cycles", "equal", "simulation (s)"],
+        [[c["map"], c["config"], c["status"], c["precision"], c["model_cycles"],
+          c["simulated_cycles"], c["equal"], c["seconds"]] for c in checks], "simulated"))
     if more:
         s.tables.append(Table(
             "Section 5's fastest configuration that fits the RAMs, per map, vs plain Jacobi "
@@ -1407,7 +1450,7 @@ def exp_speed(ctx: Context) -> Section:
         "2008 Pentium 4; against software that computes the same bits the factors are above "
         "the paper's."]
     s.data = {"per_iteration": per_it, "maze": maze_rec, "cycle_model": table,
-              "section5_best": more}
+              "section5_best": more, "simulated_cycle_check": checks}
     s.claims = [
         ["speed factor per iteration, p = 128", "up to 200x (vs 200 us on a Pentium 4)",
          f"{p128['factor_vs_exact']:.0f}x vs our exact 128-bit software; "

@@ -76,6 +76,9 @@ def test_json_sections_and_values(quick_report):
     cm = js["speed"]["cycle_model"]
     assert sum(cm["parts"].values()) == cm["cycles"]
     assert "other (not broken down)" not in cm["parts"]
+    # The cycle model was checked against the simulated hardware, cycle for cycle.
+    for check in js["speed"]["simulated_cycle_check"]:
+        assert check["equal"] is True and check["simulated_cycles"] == check["model_cycles"]
     # The paper's figures are quoted, ours are compared with them.
     assert js["paper"]["speed_factor_maze19008"] == 540.0
     assert any("paper's" in row["ratio"] for row in js["summary"])
