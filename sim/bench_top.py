@@ -22,8 +22,9 @@ from cocotb.triggers import ClockCycles, FallingEdge
 from cocotb.utils import get_sim_time
 
 from hdl.control import EVENT_CODES
-from hdl.host import ID_VALUE, REGISTERS, ram_address
+from hdl.host import ID_VALUE, REGISTERS
 from hdl.params import POSITION_FRACTION, HarmonicConfig
+from sim.host_ops import load_items, unpack_values, value_addresses
 
 
 class HostDriver:
@@ -82,53 +83,12 @@ def _config(job) -> HarmonicConfig:
                           schedule=tuple(c["schedule"]), iters=c["iters"])
 
 
-def _load_words(config: HarmonicConfig, const, sat):
-    """Bus writes that load the map: flag word and Sat word of every cluster and block."""
-    (R, C), (cr, cc), (gr, gc) = config.array, config.cluster, config.cluster_grid
-    items = []
-    for b in range(config.n_blocks):
-        bi, bj = divmod(b, config.blocks[1])
-        base = config.block_base(b)
-        for i in range(gr):
-            for j in range(gc):
-                flag = satw = 0
-                for r in range(cr):
-                    for q in range(cc):
-                        y, x = bi * R + i * cr + r, bj * C + j * cc + q
-                        bit = r * cc + q
-                        flag |= const[y][x] << bit
-                        satw |= sat[y][x] << bit
-                k = i * gc + j
-                items.append((ram_address(config, k, base + config.flag_address), flag))
-                items.append((ram_address(config, k, base + config.sat_address), satw))
-    return items
-
-
 async def _read_values(host: HostDriver, config: HarmonicConfig, precision: int):
     """Every node's value at ``precision`` and its flag, read through the RAM window."""
-    (R, C), (cr, cc), (gr, gc) = config.array, config.cluster, config.cluster_grid
-    er, ec = config.env_shape
-    values = [[0] * ec for _ in range(er)]
-    flags = [[0] * ec for _ in range(er)]
-    offsets = [config.value_address(precision, k) for k in range(precision)]
-    for b in range(config.n_blocks):
-        bi, bj = divmod(b, config.blocks[1])
-        base = config.block_base(b)
-        for i in range(gr):
-            for j in range(gc):
-                k = i * gc + j
-                words = await host.read_many(
-                    [ram_address(config, k, base + a) for a in offsets + [config.flag_address]])
-                for r in range(cr):
-                    for q in range(cc):
-                        bit = r * cc + q
-                        v = 0
-                        for n, w in enumerate(words[:-1]):
-                            v |= ((w >> bit) & 1) << n
-                        y, x = bi * R + i * cr + r, bj * C + j * cc + q
-                        values[y][x] = v
-                        flags[y][x] = (words[-1] >> bit) & 1
-    return values, flags
+    words = {}
+    for block, cluster, addrs in value_addresses(config, precision):
+        words[(block, cluster)] = await host.read_many(addrs)
+    return unpack_values(config, words, config.env_shape)
 
 
 @cocotb.test()
@@ -146,7 +106,7 @@ async def run_job(dut):
 
     ident = await host.read(REGISTERS["ID"])
     assert ident == ID_VALUE, f"ID register reads {ident:#x}"
-    load = _load_words(config, job["const"], job["sat"])
+    load = load_items(config, job["const"], job["sat"])
     await host.write_many(load)
     back = await host.read_many([a for a, _ in load])
     bad = [(hex(a), d, b) for (a, d), b in zip(load, back) if b != d]
@@ -207,7 +167,7 @@ async def run_job(dut):
         "events_applied": events,
         "events": accepted,
         "values": [[str(v) for v in row] for row in values],
-        "flags": flags,
+        "flags": flags.astype(int).tolist(),
         "decisions": decisions,
         "sim_seconds": sim_seconds,
         "sim_clocks": int(get_sim_time(unit="ns") // 10),
