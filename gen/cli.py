@@ -84,7 +84,11 @@ def config_from_args(args, map_shape: tuple[int, int] | None = None) -> Harmonic
         return HarmonicConfig(array=array, cluster=cluster, blocks=blocks, pmax=pmax,
                               schedule=schedule, iters=args.iters)
     except (TypeError, ValueError) as exc:
-        raise UsageError(str(exc)) from None
+        hint = ""
+        if args.blocks is None and map_shape is not None and "1024" in str(exc):
+            hint = (f" (a {map_shape[0]}x{map_shape[1]} map needs {blocks[0]}x{blocks[1]} blocks "
+                    f"of {array[0]}x{array[1]}: give a larger --array or a smaller --pmax)")
+        raise UsageError(f"{exc}{hint}") from None
 
 
 # -- output that is never half-written ---------------------------------------------------
