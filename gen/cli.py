@@ -46,8 +46,8 @@ def add_config_args(p: argparse.ArgumentParser) -> None:
                    help="nodes sharing one block RAM (default 3x6)")
     g.add_argument("--blocks", default=None, metavar="RxC",
                    help="blocks of the environment (default: as many as the map needs)")
-    g.add_argument("--pmax", type=int, default=255, metavar="P",
-                   help="largest precision in bits (default 255)")
+    g.add_argument("--pmax", type=int, default=None, metavar="P",
+                   help="largest precision in bits (default 255, or the schedule's top)")
     g.add_argument("--schedule", default=None, metavar="P1,P2,...",
                    help="increasing precision levels (default arithmetic up to pmax)")
     g.add_argument("--precision", type=int, default=None, metavar="P",
@@ -77,9 +77,8 @@ def config_from_args(args, map_shape: tuple[int, int] | None = None) -> Harmonic
     elif args.precision is not None:
         schedule = (args.precision,)
     pmax = args.pmax
-    if schedule is not None and args.pmax == 255 and schedule[-1] > 255 and \
-            "--pmax" not in sys.argv:
-        pmax = schedule[-1]
+    if pmax is None:
+        pmax = max(255, schedule[-1]) if schedule else 255
     try:
         return HarmonicConfig(array=array, cluster=cluster, blocks=blocks, pmax=pmax,
                               schedule=schedule, iters=args.iters)

@@ -12,7 +12,7 @@ numpy, with Python loops only over blocks, iterations and digits.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Iterable
 
 import numpy as np
@@ -228,7 +228,6 @@ class Result:
     stuck: int
     values: np.ndarray  # digits at `precision`, environment shape
     events_applied: int = 0
-    trace: list = field(default_factory=list)
 
     def ints(self) -> np.ndarray:
         return bignum.to_ints(self.values)
