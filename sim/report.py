@@ -686,11 +686,18 @@ def corridor_bits_per_cell(width: int) -> float:
     return a / math.log(2.0)
 
 
+#: Bundled maps too large for the precision bisection (the 512 x 512 scale-test map).
+_SCALE_TEST_CELLS = 100_000
+
+
 def _bundled_maps():
-    """(name, free, goal) of the bundled MovingAI and ROS maps (goal of the last scenario)."""
+    """(name, free, goal) of the bundled MovingAI and ROS maps (goal of the last scenario),
+    the scale-test map excepted."""
     out = []
     for path in sorted(MOVINGAI.glob("*.map")):
         grid = load_map(path)
+        if grid.rows * grid.cols > _SCALE_TEST_CELLS:
+            continue
         scen = [s for s in (MOVINGAI / f"{path.name}.scen", MOVINGAI / f"{path.stem}-random-1.scen")
                 if s.exists()]
         if scen:
