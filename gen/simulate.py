@@ -9,6 +9,7 @@ the hardware accepted them. :func:`simulate` is the command: it writes the same 
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import os
@@ -72,15 +73,25 @@ def _config_key(config: HarmonicConfig) -> str:
 
 
 def _build(config: HarmonicConfig, sim: str, env: dict, quiet: bool):
-    from cocotb_tools.runner import get_runner
-
-    from gen.generate import design_verilog
-
+    """The simulator build of ``config``, made once and cached."""
     build = cache_dir() / f"{sim}-{_config_key(config)}"
     stamp = build / "built.json"
     if stamp.exists():
         return build
     build.mkdir(parents=True, exist_ok=True)
+    # Parallel test workers may want the same build: one builds, the others wait for it.
+    with open(build / "build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not stamp.exists():
+            _build_locked(config, sim, env, quiet, build, stamp)
+    return build
+
+
+def _build_locked(config, sim, env, quiet, build, stamp):
+    from cocotb_tools.runner import get_runner
+
+    from gen.generate import design_verilog
+
     t0 = time.perf_counter()
     (build / "top.v").write_text(design_verilog(config, "top"))
     old = {k: os.environ.get(k) for k in env}
@@ -106,7 +117,6 @@ def _build(config: HarmonicConfig, sim: str, env: dict, quiet: bool):
     if not quiet:
         print(f"  built {sim} model in {time.perf_counter() - t0:.0f} s ({build})",
               file=sys.stderr)
-    return build
 
 
 def run_hardware(config: HarmonicConfig, const: np.ndarray, sat: np.ndarray, *,
