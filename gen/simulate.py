@@ -67,14 +67,17 @@ def simulator_env(sim: str) -> dict:
     return env
 
 
-def _config_key(config: HarmonicConfig) -> str:
-    text = json.dumps(config.as_dict(), sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+def _design_key(verilog_text: str) -> str:
+    """Cache key of a build: the generated Verilog itself, so a changed design rebuilds."""
+    return hashlib.sha256(verilog_text.encode()).hexdigest()[:16]
 
 
 def _build(config: HarmonicConfig, sim: str, env: dict, quiet: bool):
-    """The simulator build of ``config``, made once and cached."""
-    build = cache_dir() / f"{sim}-{_config_key(config)}"
+    """The simulator build of ``config``'s design, made once and cached."""
+    from gen.generate import design_verilog
+
+    text = design_verilog(config, "top")
+    build = cache_dir() / f"{sim}-{_design_key(text)}"
     stamp = build / "built.json"
     if stamp.exists():
         return build
@@ -83,17 +86,15 @@ def _build(config: HarmonicConfig, sim: str, env: dict, quiet: bool):
     with open(build / "build.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not stamp.exists():
-            _build_locked(config, sim, env, quiet, build, stamp)
+            _build_locked(text, sim, env, quiet, build, stamp)
     return build
 
 
-def _build_locked(config, sim, env, quiet, build, stamp):
+def _build_locked(text, sim, env, quiet, build, stamp):
     from cocotb_tools.runner import get_runner
 
-    from gen.generate import design_verilog
-
     t0 = time.perf_counter()
-    (build / "top.v").write_text(design_verilog(config, "top"))
+    (build / "top.v").write_text(text)
     old = {k: os.environ.get(k) for k in env}
     os.environ.update(env)
     try:
