@@ -39,12 +39,7 @@ class HostDriver:
         dut.bus__wdata.value = 0
 
     async def write(self, addr: int, data: int) -> None:
-        await FallingEdge(self.clk)
-        self.dut.bus__addr.value = addr
-        self.dut.bus__wdata.value = data & 0xFFFFFFFF
-        self.dut.bus__we.value = 1
-        await FallingEdge(self.clk)
-        self.dut.bus__we.value = 0
+        await self.write_many([(addr, data)])
 
     async def write_many(self, items) -> None:
         """Back-to-back writes, one per cycle."""
