@@ -70,7 +70,7 @@ lint: $(STAMP)
 	$(PY) -m gen.lint build/default/top.v --top top
 
 bench: $(STAMP)
-	$(PY) -m sim.bench --out build/bench
+	$(PY) -m sim.benchmarks --out build/bench
 
 report: $(STAMP)
 	$(BIN)/harmonic report --out build/report

@@ -18,32 +18,17 @@ import sys
 import time
 from pathlib import Path
 
-from amaranth.back import verilog
-
+from gen.ise import write_ise_project
+from gen.verilog import write_unit
+from hdl.border import border_rams
+from hdl.emit import CLUSTER_MODULE, build_top, cluster_verilog, design_verilog
+from hdl.host import REGISTERS, address_width
 from hdl.params import CLOCK_MHZ, HarmonicConfig
+from sim.paper import PAPER
 
-__all__ = ["generate", "build_top", "design_verilog", "CLUSTER_MODULE"]
+__all__ = ["generate"]
 
 CONSTRAINTS = Path(__file__).resolve().parents[1] / "constraints"
-#: Verilog module name of the cluster that the whole design instantiates.
-CLUSTER_MODULE = "harmonic_cluster"
-
-
-def build_top(config: HarmonicConfig):
-    """The whole design as an Amaranth component (clusters as instances of CLUSTER_MODULE)."""
-    from hdl.top import HarmonicTop
-    return HarmonicTop(config, cluster_module=CLUSTER_MODULE)
-
-
-def cluster_verilog(config: HarmonicConfig) -> str:
-    """Verilog of the one cluster module the design instantiates."""
-    from hdl.cluster import Cluster
-    return verilog.convert(Cluster(config), name=CLUSTER_MODULE)
-
-
-def design_verilog(config: HarmonicConfig, name: str = "top") -> str:
-    """Verilog of the whole design in one text: the cluster module, then the top ``name``."""
-    return cluster_verilog(config) + "\n" + verilog.convert(build_top(config), name=name)
 
 
 def _say(quiet: bool, text: str) -> None:
@@ -64,15 +49,12 @@ def generate(config: HarmonicConfig, out_dir, *, unit: str = "top", quiet: bool 
     report = {"unit": unit, "config": config.as_dict(), "clock_mhz": CLOCK_MHZ, "files": [],
               "seconds": {}}
     if unit in ("node", "cluster"):
-        from gen.verilog import write_unit
         t0 = time.perf_counter()
         path = write_unit(config, unit, out)
         report["seconds"]["verilog"] = round(time.perf_counter() - t0, 2)
         report["files"].append(path.name)
         report["verilog_bytes"] = path.stat().st_size
     elif unit == "top":
-        from gen.ise import write_ise_project
-        from hdl.border import border_rams
         _say(quiet, f"generating the whole design: {config.describe()}")
         t0 = time.perf_counter()
         text = design_verilog(config, "top")
@@ -93,9 +75,8 @@ def generate(config: HarmonicConfig, out_dir, *, unit: str = "top", quiet: bool 
         report["block_rams"] = {
             "clusters": config.n_clusters,
             "border": border_rams(config),
-            "paper": {"clusters": 264, "border": 24},
+            "paper": {"clusters": PAPER["cluster_rams"], "border": PAPER["border_rams"]},
         }
-        from hdl.host import REGISTERS, address_width
         report["host_bus"] = {"address_width": address_width(config), "data_width": 32,
                               "registers": {k: hex(v) for k, v in REGISTERS.items()}}
     else:

@@ -1,49 +1,17 @@
-"""Verilog of one unit of the array (node, cluster or one-block array).
+"""Verilog of one unit of the array (node, cluster or one-block array) as a file.
 
 :func:`write_unit` is what ``harmonic generate --unit`` calls; the whole design (``top``) is
-written by the top-level generator.
+written by :mod:`gen.generate`. The text comes from :mod:`hdl.emit`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from amaranth.back import verilog
-
+from hdl.emit import UNITS, unit_verilog
 from hdl.params import HarmonicConfig
 
-__all__ = ["UNITS", "build_unit", "write_unit"]
-
-#: Units that :func:`write_unit` can write.
-UNITS = ("node", "cluster", "array")
-
-
-def build_unit(config: HarmonicConfig, unit: str):
-    """The Amaranth component of ``unit`` for ``config``.
-
-    Parameters
-    ----------
-    config : HarmonicConfig
-        Configuration of the design.
-    unit : str
-        One of :data:`UNITS`.
-
-    Returns
-    -------
-    amaranth.lib.wiring.Component
-    """
-    if not isinstance(config, HarmonicConfig):
-        raise TypeError(f"config must be a HarmonicConfig, not {config!r}")
-    if unit == "node":
-        from hdl.node import Node
-        return Node(config)
-    if unit == "cluster":
-        from hdl.cluster import Cluster
-        return Cluster(config)
-    if unit == "array":
-        from hdl.array import Array
-        return Array(config)
-    raise ValueError(f"unknown unit {unit!r}; expected one of {', '.join(UNITS)}")
+__all__ = ["UNITS", "write_unit"]
 
 
 def write_unit(config: HarmonicConfig, unit: str, out_dir) -> Path:
@@ -54,18 +22,16 @@ def write_unit(config: HarmonicConfig, unit: str, out_dir) -> Path:
     config : HarmonicConfig
         Configuration of the design.
     unit : str
-        ``"node"``, ``"cluster"`` or ``"array"``; also the name of the top module.
+        One of :data:`hdl.emit.UNITS`; also the name of the top module.
     out_dir : path-like
         Directory (created if missing).
 
     Returns
     -------
     Path
-        The written file. Its top module is ``unit``, with ports named as the component's
-        members (``ctrl__node__bit``, ``host__addr``, ...) plus ``clk`` and ``rst``.
+        The written file (see :func:`hdl.emit.unit_verilog` for its ports).
     """
-    component = build_unit(config, unit)
-    text = verilog.convert(component, name=unit, emit_src=False)
+    text = unit_verilog(config, unit)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{unit}.v"

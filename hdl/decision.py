@@ -1,7 +1,7 @@
 """Decision module: direction of steepest ascent at the robot's node, bit-serially.
 
 Semantics: section "Decision" of ``docs/architecture.md``; golden model
-:func:`sim.decision.decide`. The module listens to the robot node's serial streams during an
+:func:`sim.golden.decision.decide`. The module listens to the robot node's serial streams during an
 update pass (own bit ``h`` and the four neighbour bits, LSB first, one bit of each per cycle)
 and stores no full copy of any value.
 

@@ -47,7 +47,7 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.control import COUNTER_WIDTHS, MAX_LEVELS, EventLayout
+from hdl.control import COUNTER_WIDTHS, MAX_LEVELS
 from hdl.links import ArrayHostLink
 from hdl.params import DECISION_BITS, RAM_WIDTH, HarmonicConfig
 

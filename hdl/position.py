@@ -1,7 +1,7 @@
 """Position module: robot coordinates to (block, X, Y) of the nearest node.
 
 Semantics: section "Position" of ``docs/architecture.md``; golden model
-:func:`sim.decision.position`. Cell ``(X, Y)`` covers ``[X, X+1) x [Y, Y+1)``, so the node is
+:func:`sim.golden.decision.position`. Cell ``(X, Y)`` covers ``[X, X+1) x [Y, Y+1)``, so the node is
 the integer part of the fixed-point coordinates; block ``(Y // rows) * blocks_cols + X // cols``
 (raster order), local ``(X % cols, Y % rows)``.
 

@@ -1,6 +1,6 @@
 """The experiments of the paper, rerun: ``python -m sim.report --out DIR [--quick]``.
 
-Runs every experiment of ``docs/report.md`` with the golden model (``sim/golden.py``) and its
+Runs every experiment of ``docs/report.md`` with the golden model (``sim/golden/model.py``) and its
 cycle model (``hdl/params.py``), and writes
 
 - ``DIR/report.md``: one section per experiment, each saying how it was produced (maps,
@@ -42,7 +42,9 @@ from scipy.sparse import linalg as splinalg  # noqa: E402
 
 from hdl.params import (CLOCK_MHZ, MIN_PRECISION, RAM_DEPTH, HarmonicConfig,  # noqa: E402
                         arithmetic_schedule)
-from sim import bignum, golden, mapgen  # noqa: E402
+from sim import golden
+from sim.golden import bignum
+from sim.maps import generators  # noqa: E402
 from sim.maps import load_map, read_scen  # noqa: E402
 
 __all__ = ["main", "cycle_model_table", "min_bits", "bfs_distance", "PAPER", "EXPERIMENTS"]
@@ -426,14 +428,14 @@ def exp_iterations(ctx: Context) -> Section:
     seed = 1
     families = []
     for n in room_sizes:
-        g = mapgen.empty_room(n + 2, n + 2)
+        g = generators.empty_room(n + 2, n + 2)
         families.append(("empty room", f"{n}x{n}", g.free, central_goal(g.free)))
     for density, label in ((0.05, "random 5 %"), (0.2, "random 20 %")):
         for n in rand_sizes:
-            g = mapgen.random_obstacles(n, n, density, seed=seed)
+            g = generators.random_obstacles(n, n, density, seed=seed)
             families.append((label, f"{n}x{n}", g.free, central_goal(g.free)))
     for k in maze_cells:
-        g = mapgen.perfect_maze(k, k, corridor=1, wall=1, seed=seed)
+        g = generators.perfect_maze(k, k, corridor=1, wall=1, seed=seed)
         families.append(("perfect maze", f"{g.rows}x{g.cols}", g.free, central_goal(g.free)))
     rows, data = [], []
     for fam, size, free, goal in families:
@@ -493,7 +495,7 @@ def exp_iterations(ctx: Context) -> Section:
         f"Plain Jacobi (`sim.golden.jacobi`, exact integers) at the fixed precision p = {p}, "
         "from all-zero free nodes until an iteration changes nothing (the count includes that "
         "last, unchanged iteration). One goal: the free cell of the largest component nearest "
-        "the map centre. Maps: `sim.mapgen.empty_room(n+2, n+2)` (n x n interior), "
+        "the map centre. Maps: `sim.maps.generators.empty_room(n+2, n+2)` (n x n interior), "
         f"`random_obstacles(n, n, density, seed={seed})` with density 0.05 and 0.2 "
         "(unreachable cells loaded as obstacles), `perfect_maze(k, k, corridor=1, wall=1, "
         f"seed={seed})`. Nodes = free nodes connected to the goal (goal excluded). L = BFS "
@@ -719,23 +721,23 @@ def exp_precision(ctx: Context) -> Section:
     for w in (1, 2, 3):
         lens = lengths if w == 1 else (lengths if q else lengths[:-1])
         for L in lens:
-            g = mapgen.corridor(L, width=w)
+            g = generators.corridor(L, width=w)
             cases.append((f"corridor w={w}", f"{w}x{L}", g.free, g.goals[0]))
     room_sizes = (8, 12) if q else (8, 16, 32, 48, 64, 96)
     for n in room_sizes:
-        g = mapgen.empty_room(n + 2, n + 2)
+        g = generators.empty_room(n + 2, n + 2)
         cases.append(("empty room", f"{n}x{n}", g.free, first_free(g.free)))
     rooms_sizes = (12, 20) if q else (16, 32, 48, 64, 96)
     for n in rooms_sizes:
-        g = mapgen.rooms(n, n, 7, door=2, seed=1)
+        g = generators.rooms(n, n, 7, door=2, seed=1)
         cases.append(("rooms (7, doors 2)", f"{n}x{n}", g.free, central_goal(g.free)))
     rand_sizes = (10, 16) if q else (16, 32, 48, 64, 96, 128)
     for density, label in ((0.05, "random 5 %"), (0.2, "random 20 %")):
         for n in rand_sizes:
-            g = mapgen.random_obstacles(n, n, density, seed=1)
+            g = generators.random_obstacles(n, n, density, seed=1)
             cases.append((label, f"{n}x{n}", g.free, central_goal(g.free, 0.0, 0.0)))
     for k in ((2, 3) if q else (3, 4, 6, 8, 12, 16)):
-        g = mapgen.perfect_maze(k, k, corridor=1, wall=1, seed=1)
+        g = generators.perfect_maze(k, k, corridor=1, wall=1, seed=1)
         cases.append(("perfect maze (1-wide)", f"{g.rows}x{g.cols}", g.free, first_free(g.free)))
     if q:
         g = load_map(MOVINGAI / "empty-8-8.map")
@@ -798,7 +800,7 @@ def exp_precision(ctx: Context) -> Section:
         "block covering the map, `HarmonicConfig(..., hardware=False)` beyond 1023 bits) for "
         "which the golden model ends with status `complete` (no stuck node): doubling from 16 "
         "(from about 1.2 L for 1-wide corridors) until complete, then bisection; p - 1 is "
-        "incomplete. Maps: `sim.mapgen.corridor(L, width=w)` (goal at the right end), "
+        "incomplete. Maps: `sim.maps.generators.corridor(L, width=w)` (goal at the right end), "
         "`empty_room(n+2, n+2)` (goal in the top-left corner), `rooms(n, n, 7, door=2, seed=1)` "
         "(goal nearest the centre), `random_obstacles(n, n, d, seed=1)` with d = 0.05 and 0.2 "
         "(goal nearest the top-left corner, unreachable cells as obstacles), "
@@ -886,20 +888,20 @@ def _schedules(pmax: int) -> list[tuple[str, tuple[int, ...]]]:
 
 def exp_increasing(ctx: Context) -> Section:
     if ctx.quick:
-        maps = [("corridor 1x24", mapgen.corridor(24).free, mapgen.corridor(24).goals[0])]
-        g = mapgen.perfect_maze(3, 3, corridor=2, wall=1, seed=1)
+        maps = [("corridor 1x24", generators.corridor(24).free, generators.corridor(24).goals[0])]
+        g = generators.perfect_maze(3, 3, corridor=2, wall=1, seed=1)
         maps.append(("maze 3x3 cells, corridor 2", g.free, first_free(g.free)))
     else:
         maps = []
         for L, w in ((80, 1), (160, 2), (200, 3)):
-            g = mapgen.corridor(L, width=w)
+            g = generators.corridor(L, width=w)
             maps.append((f"corridor {w}x{L}", g.free, g.goals[0]))
-        g = mapgen.perfect_maze(6, 7, corridor=8, wall=2, seed=1)
+        g = generators.perfect_maze(6, 7, corridor=8, wall=2, seed=1)
         maps.append(("maze 6x7 cells, corridor 8 (62x72)", g.free, first_free(g.free)))
         g = load_map(MOVINGAI / "maze-32-32-2.map")
         goal = read_scen(MOVINGAI / "maze-32-32-2-random-1.scen")[-1].goal
         maps.append(("MovingAI maze-32-32-2", g.free, goal))
-        g = mapgen.rooms(64, 64, 7, door=1, seed=1)
+        g = generators.rooms(64, 64, 7, door=1, seed=1)
         maps.append(("rooms 64x64 (7, doors 1)", g.free, first_free(g.free)))
     rows, data = [], []
     for name, free, goal in maps:
@@ -1009,11 +1011,11 @@ def exp_increasing(ctx: Context) -> Section:
 def exp_blocks(ctx: Context) -> Section:
     pmax = 255
     if ctx.quick:
-        g = mapgen.perfect_maze(3, 4, corridor=4, wall=2, seed=1)
+        g = generators.perfect_maze(3, 4, corridor=4, wall=2, seed=1)
         maps = [("maze 3x4 cells, corridor 4", g.free, first_free(g.free), [(6, 12), (12, 24)])]
         I_values, pmax = (1, 6), 64
     else:
-        g = mapgen.perfect_maze(6, 7, corridor=8, wall=2, seed=1)
+        g = generators.perfect_maze(6, 7, corridor=8, wall=2, seed=1)
         maps = [("maze 62x72 (6x7 cells, corridor 8)", g.free, first_free(g.free),
                  [(33, 36), (21, 24), (12, 12)])]
         for name in ("arena", "den009d", "AR0402SR"):
@@ -1197,7 +1199,7 @@ def simulated_cycle_check(quick: bool) -> list[dict]:
 
     from scipy import ndimage as _nd
 
-    from gen import simulate as gsim
+    from sim.hardware import runner as gsim
 
     if _shutil.which("iverilog") is None:
         return [{"map": "-", "config": "-", "status": "not run: Icarus Verilog is missing "
@@ -1229,10 +1231,10 @@ def simulated_cycle_check(quick: bool) -> list[dict]:
 def _paper_maze(quick: bool):
     """The 19008-node maze: 2 x 2 blocks of 66 x 72, a perfect maze that completes at 255."""
     if quick:
-        g = mapgen.perfect_maze(3, 3, corridor=4, wall=2, seed=1)
+        g = generators.perfect_maze(3, 3, corridor=4, wall=2, seed=1)
         return g, HarmonicConfig(array=(12, 12), blocks=(2, 2), pmax=64, iters=6), \
             "perfect_maze(3, 3, corridor=4, wall=2, seed=1)"
-    g = mapgen.perfect_maze(6, 7, corridor=16, wall=4, seed=1)
+    g = generators.perfect_maze(6, 7, corridor=16, wall=4, seed=1)
     return g, HarmonicConfig(array=(66, 72), blocks=(2, 2), pmax=255, iters=6), \
         "perfect_maze(6, 7, corridor=16, wall=4, seed=1)"
 
@@ -1252,8 +1254,8 @@ def exp_speed(ctx: Context) -> Section:
     per_it = []
     for p in (128, 255):
         v, _ = golden.jacobi(const, sat, p, max_iterations=50)
-        cv = golden._const_value(sat, p)
-        t_exact = _median_time(lambda: golden._update(golden._padded(v), const, cv, p), repeat)
+        cv = golden.const_value(sat, p)
+        t_exact = _median_time(lambda: golden.update(golden.padded(v), const, cv, p), repeat)
         hw = HarmonicConfig().iteration_cycles(p) / clock
         per_it.append({"precision": p, "hardware_us": hw * 1e6, "float64_us": t_float * 1e6,
                        "exact_us": t_exact * 1e6,
@@ -1386,7 +1388,7 @@ def exp_speed(ctx: Context) -> Section:
     checks = simulated_cycle_check(q)
     s.tables.append(Table(
         "The cycle model against the simulated hardware (the generated Verilog of the whole "
-        "design under cocotb + Icarus, driven through its host bus; `gen.simulate`)",
+        "design under cocotb + Icarus, driven through its host bus; `sim.hardware.runner`)",
         ["map window", "configuration", "status", "final p", "model cycles",
          "simulated cycles", "equal", "simulation (s)"],
         [[c["map"], c["config"], c["status"], c["precision"], c["model_cycles"],
@@ -1485,7 +1487,7 @@ def exp_speed(ctx: Context) -> Section:
 # 7. Public benchmark: MovingAI scenarios
 # =============================================================================================
 def exp_movingai(ctx: Context) -> Section:
-    from sim.trajectory import discrete_path, robot_path
+    from sim.planning.trajectory import discrete_path, robot_path
 
     per_map = 3 if ctx.quick else 10
     names = ["empty-8-8", "maze-32-32-2"] if ctx.quick else \
@@ -1556,7 +1558,7 @@ def exp_movingai(ctx: Context) -> Section:
         "over the file (indices `linspace(0, n-1, k)`, so every length bucket is sampled); one "
         "golden-model run per scenario with that scenario's goal, in the paper's configuration "
         f"(array 66x72, blocks as the map needs, pmax {pmax}, arithmetic schedule T = 8, "
-        "I = 6). Discrete path: steepest 4-neighbour ascent (`sim.trajectory.discrete_path`); "
+        "I = 6). Discrete path: steepest 4-neighbour ascent (`sim.planning.trajectory.discrete_path`); "
         "robot path: the decision module's direction in steps of 0.25 cell "
         "(`robot_path`). Ratio = robot path length / the scenario's optimal octile length "
         "(a continuous path may cut corners of the octile grid, so a ratio slightly below 1 is "
@@ -1585,16 +1587,16 @@ def exp_movingai(ctx: Context) -> Section:
 # 8. The paper's Fig. 1
 # =============================================================================================
 def exp_figure1(ctx: Context) -> Section:
-    from gen.cli import spread_starts
-    from sim.plot import plot_potential
-    from sim.trajectory import discrete_path, robot_path
+    from sim.planning.planner import spread_starts
+    from sim.planning.plot import plot_potential
+    from sim.planning.trajectory import discrete_path, robot_path
 
     if ctx.quick:
-        grid = mapgen.perfect_maze(3, 3, corridor=5, wall=2, seed=3)
+        grid = generators.perfect_maze(3, 3, corridor=5, wall=2, seed=3)
         cfg = HarmonicConfig(array=(12, 12), blocks=(2, 2), pmax=64, iters=6)
         how_map, n_spread = "perfect_maze(3, 3, corridor=5, wall=2, seed=3)", 4
     else:
-        grid = mapgen.perfect_maze(8, 8, corridor=10, wall=2, seed=3)
+        grid = generators.perfect_maze(8, 8, corridor=10, wall=2, seed=3)
         cfg = HarmonicConfig(array=(51, 54), blocks=(2, 2), pmax=255, iters=6)
         how_map, n_spread = "perfect_maze(8, 8, corridor=10, wall=2, seed=3)", 10
     goals = [central_goal(grid.free, 0.9, 0.1), central_goal(grid.free, 0.1, 0.9)]
@@ -1614,8 +1616,8 @@ def exp_figure1(ctx: Context) -> Section:
                          f"starts: {r.status} at p = {r.precision}", precision=r.precision)
     s = Section("figure1", "8. The paper's Fig. 1: trajectories on a 100 x 100 maze")
     s.how = [
-        f"`sim.mapgen.{how_map}` ({grid.rows} x {grid.cols}), two goals (free cells nearest "
-        "(0.9, 0.1) and (0.1, 0.9) of the map), starts = `gen.cli.spread_starts(free, "
+        f"`sim.maps.generators.{how_map}` ({grid.rows} x {grid.cols}), two goals (free cells nearest "
+        "(0.9, 0.1) and (0.1, 0.9) of the map), starts = `sim.planning.planner.spread_starts(free, "
         f"{n_spread})` (equally spread). Configuration: {cfg.describe()}; blocks * (pmax + 1) "
         f"= {cfg.n_blocks} * {cfg.pmax + 1} = {cfg.n_blocks * (cfg.pmax + 1)} <= 1024 words of "
         "a block RAM. Robot paths (decision module) drawn on the log2 potential."]
@@ -1682,7 +1684,7 @@ def _write(ctx: Context, sections: list[Section], total_s: float) -> None:
           f"Generated by `python -m sim.report --out {ctx.out}{' --quick' if ctx.quick else ''}` "
           f"({mode}) in {total_s:.0f} s on {platform.machine()} with {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, numpy {np.__version__}. Every number below is "
-          "computed in this run by the golden model (`sim/golden.py`) and its cycle model "
+          "computed in this run by the golden model (`sim/golden/model.py`) and its cycle model "
           "(`hdl/params.py`), except the paper's own figures, quoted as the paper's. "
           "All numbers are also in `report.json`.", "",
           "## Summary: ours vs the paper", "",

@@ -11,7 +11,7 @@ from amaranth.sim import Simulator
 
 from hdl.array import Array, ArrayDatapath, BlockController
 from hdl.params import HarmonicConfig
-from sim import mapgen
+from sim.maps import generators
 from sim.golden import block_iteration
 
 ARRAY = (6, 12)
@@ -39,21 +39,21 @@ def _centre_free(free):
 def make_case(name):
     """``(free, goals)`` of a named 6x12 map."""
     if name == "room":
-        return _with_goal(mapgen.empty_room(*ARRAY).free, (6, 3))
+        return _with_goal(generators.empty_room(*ARRAY).free, (6, 3))
     if name == "maze":
-        free = mapgen.perfect_maze(3, 6, seed=1).free[:6, :12]
+        free = generators.perfect_maze(3, 6, seed=1).free[:6, :12]
         return _with_goal(free, _centre_free(free))
     if name == "random":
-        free = mapgen.random_obstacles(*ARRAY, 0.25, seed=3).free
+        free = generators.random_obstacles(*ARRAY, 0.25, seed=3).free
         return _with_goal(free, _centre_free(free))
     if name == "rooms":
-        free = mapgen.rooms(*ARRAY, 3, seed=2).free[:6, :12]
+        free = generators.rooms(*ARRAY, 3, seed=2).free[:6, :12]
         return _with_goal(free, (1, 1))
     if name == "corner":
-        free = mapgen.random_obstacles(*ARRAY, 0.2, seed=5).free
+        free = generators.random_obstacles(*ARRAY, 0.2, seed=5).free
         return _with_goal(free, (0, 0))
     if name == "edge":
-        free = mapgen.random_obstacles(*ARRAY, 0.3, seed=7).free
+        free = generators.random_obstacles(*ARRAY, 0.3, seed=7).free
         return _with_goal(free, (11, 2))
     raise KeyError(name)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from sim import bignum
+from sim.golden import bignum
 
 MAPS = "examples/maps"
 

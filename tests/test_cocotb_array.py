@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gen.simulate import ICARUS_ARGS
+from sim.hardware.runner import ICARUS_ARGS
 from gen.verilog import write_unit
 from hdl.params import HarmonicConfig
-from sim import mapgen
+from sim.maps import generators
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -25,13 +25,13 @@ pytestmark = pytest.mark.skipif(shutil.which("iverilog") is None,
 
 def _case(name):
     if name == "maze":
-        free = mapgen.perfect_maze(3, 6, seed=1).free[:6, :12].copy()
+        free = generators.perfect_maze(3, 6, seed=1).free[:6, :12].copy()
         goal = (5, 3)
     elif name == "random":
-        free = mapgen.random_obstacles(6, 12, 0.25, seed=3).free.copy()
+        free = generators.random_obstacles(6, 12, 0.25, seed=3).free.copy()
         goal = (11, 5)
     elif name == "room":
-        free = mapgen.empty_room(6, 12).free.copy()
+        free = generators.empty_room(6, 12).free.copy()
         goal = (1, 1)   # corner of the room inside its walls
     else:
         raise KeyError(name)
@@ -58,12 +58,12 @@ def run_bench(tmp_path, name, p, *, pmax=128, iters=6, per_iteration=True):
     }))
     waves = os.environ.get("WAVES") == "1"
     runner = get_runner("icarus")
-    # -g2005: see gen/simulate.py (Icarus 11 leaves always @* blocks X at time 0 under
+    # -g2005: see sim/hardware/runner.py (Icarus 11 leaves always @* blocks X at time 0 under
     # the -g2012 that cocotb passes).
     runner.build(sources=[src], hdl_toplevel="array", build_dir=build,
                  timescale=("1ns", "1ps"), waves=waves, build_args=ICARUS_ARGS)
     pythonpath = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
-    results = runner.test(hdl_toplevel="array", test_module="sim.bench_array",
+    results = runner.test(hdl_toplevel="array", test_module="sim.hardware.testbench_array",
                           build_dir=build, test_dir=build, waves=waves,
                           extra_env={"HARMONIC_BENCH": str(params), "PYTHONPATH": pythonpath})
     tests, fails = get_results(Path(results))

@@ -9,7 +9,7 @@ from amaranth.sim import Simulator
 
 from hdl.decision import DECISION_LATENCY, Decision
 from hdl.params import DECISION_BITS, HarmonicConfig
-from sim.decision import decide, decide_grid
+from sim.golden.decision import decide, decide_grid
 
 CONFIG = HarmonicConfig()                   # pmax = 255: streams of up to 255 bits
 

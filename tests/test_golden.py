@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from hdl.params import HarmonicConfig
-from sim import bignum, golden, mapgen
+from sim import golden
+from sim.golden import bignum
+from sim.maps import generators
 from sim.maps import load_map
 
 
@@ -84,9 +86,9 @@ def test_room_3x3_by_hand():
 
 # -- schedule independence ------------------------------------------------------------------
 def _maps():
-    maze = mapgen.perfect_maze(4, 5, seed=3).free
-    rooms = mapgen.rooms(14, 17, 4, seed=2).free
-    rand = mapgen.random_obstacles(13, 16, 0.15, seed=5).free
+    maze = generators.perfect_maze(4, 5, seed=3).free
+    rooms = generators.rooms(14, 17, 4, seed=2).free
+    rand = generators.random_obstacles(13, 16, 0.15, seed=5).free
     return {"maze": (maze, None), "rooms": (rooms, None), "random": (rand, None)}
 
 
@@ -116,10 +118,10 @@ def test_schedule_independence(name, array, blocks, iters, schedule):
 
 def test_plain_jacobi_at_pmax_when_every_level_is_needed():
     # A 1-wide corridor of 30 cells needs about 57 bits: every level up to pmax = 60 runs.
-    free = mapgen.corridor(30).free
+    free = generators.corridor(30).free
     cfg = HarmonicConfig(array=(3, 12), cluster=(3, 6), blocks=(1, 3), pmax=60,
                          schedule=(10, 20, 30, 40, 50, 60), iters=6)
-    grid = mapgen.corridor(30)
+    grid = generators.corridor(30)
     problem, r = _run(free, grid.goals, cfg)
     plain, _ = golden.jacobi(problem.const, problem.sat, 60)
     assert r.precision == 60 and np.array_equal(r.values, plain)
@@ -150,7 +152,7 @@ def test_counters_and_cycle_model_add_up():
 
 # -- precision --------------------------------------------------------------------------------
 def _min_bits(length):
-    grid = mapgen.corridor(length)
+    grid = generators.corridor(length)
     for p in range(4, 4 * length):
         cfg = HarmonicConfig(array=(3, length + 2), cluster=(3, 1), blocks=(1, 1), pmax=p,
                              schedule=(p,), iters=6, hardware=False)
@@ -170,7 +172,7 @@ def test_corridor_needs_about_two_bits_per_cell():
 
 
 def test_corridor_too_long_is_incomplete_with_stuck_count():
-    grid = mapgen.corridor(40)
+    grid = generators.corridor(40)
     cfg = HarmonicConfig(array=(3, 42), cluster=(3, 6), blocks=(1, 1), pmax=32,
                          schedule=(16, 32), iters=6, hardware=False)
     problem, r = _run(grid.free, grid.goals, cfg)
@@ -185,7 +187,7 @@ def test_corridor_too_long_is_incomplete_with_stuck_count():
 def test_4096_bits_on_a_small_room():
     cfg = HarmonicConfig(array=(8, 8), cluster=(2, 2), blocks=(1, 1), pmax=4096,
                          schedule=(4096,), iters=6, hardware=False)
-    free = mapgen.empty_room(8, 8).free
+    free = generators.empty_room(8, 8).free
     problem, r = _run(free, [(1, 1)], cfg)
     assert r.status == "complete" and r.values.shape[0] == 128
     ints = r.ints()
@@ -197,7 +199,7 @@ def test_against_scipy_sparse_solver():
     from scipy.sparse import lil_matrix
     from scipy.sparse.linalg import spsolve
 
-    free = mapgen.empty_room(14, 18).free
+    free = generators.empty_room(14, 18).free
     cfg = HarmonicConfig(array=(14, 18), cluster=(2, 6), blocks=(1, 1), pmax=64,
                          schedule=(64,), iters=6)
     problem, r = _run(free, [(12, 3)], cfg)
@@ -243,8 +245,8 @@ def test_prepare_rejects_bad_goals(goals, match):
 
 # -- events -----------------------------------------------------------------------------------
 def _is_fixed_point(problem_const, problem_sat, values, p):
-    new = golden._update(golden._padded(values), problem_const,
-                         golden._const_value(problem_sat, p), p)
+    new = golden.update(golden.padded(values), problem_const,
+                         golden.const_value(problem_sat, p), p)
     return np.array_equal(new, values)
 
 
@@ -253,7 +255,7 @@ def _final_problem(model):
 
 
 def test_raising_events_reach_the_least_fixed_point_of_the_new_map():
-    grid = mapgen.rooms(13, 19, 5, seed=1)
+    grid = generators.rooms(13, 19, 5, seed=1)
     free = grid.free.copy()
     cfg = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(3, 4), pmax=40,
                          schedule=(10, 20, 40), iters=3)
@@ -273,7 +275,7 @@ def test_raising_events_reach_the_least_fixed_point_of_the_new_map():
 @pytest.mark.parametrize("seed", range(12))
 def test_random_event_mixes_terminate_at_a_fixed_point(seed):
     rng = np.random.default_rng(seed)
-    grid = mapgen.random_obstacles(12, 18, 0.12, seed=seed)
+    grid = generators.random_obstacles(12, 18, 0.12, seed=seed)
     free = grid.free
     ys, xs = np.nonzero(free)
     goal = (int(xs[0]), int(ys[0]))
@@ -298,7 +300,7 @@ def test_random_event_mixes_terminate_at_a_fixed_point(seed):
 
 
 def test_event_counts_cycles_and_marks_the_sweep():
-    free = mapgen.empty_room(6, 12).free
+    free = generators.empty_room(6, 12).free
     cfg = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(1, 2), pmax=16,
                          schedule=(16,), iters=6)
     problem = golden.prepare(free, [(1, 1)], cfg)

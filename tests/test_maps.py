@@ -10,7 +10,7 @@ import pytest
 from PIL import Image
 from scipy import ndimage
 
-from sim import mapgen
+from sim.maps import generators
 from sim.maps import (
     GridMap,
     MapError,
@@ -361,7 +361,7 @@ def test_text_map_round_trip(tmp_path):
     write_text_map(original, out)
     assert out.read_text() == (MAPS / "two-rooms.txt").read_text()
     assert read_text_map(out) == original
-    maze = mapgen.perfect_maze(5, 7, seed=3)
+    maze = generators.perfect_maze(5, 7, seed=3)
     maze.goals, maze.starts = [(1, 1)], [(13, 9)]
     write_text_map(maze, tmp_path / "maze.txt")
     back = read_text_map(tmp_path / "maze.txt")
@@ -384,7 +384,7 @@ def test_text_map_crlf_and_trailing_spaces(tmp_path):
 @pytest.mark.parametrize("rc,cc,corr,wall", [(1, 1, 1, 1), (5, 8, 1, 1), (6, 4, 2, 1),
                                             (4, 5, 3, 2), (12, 12, 1, 1)])
 def test_perfect_maze_shape_connectivity_and_tree(rc, cc, corr, wall):
-    grid = mapgen.perfect_maze(rc, cc, corridor=corr, wall=wall, seed=7)
+    grid = generators.perfect_maze(rc, cc, corridor=corr, wall=wall, seed=7)
     assert grid.free.shape == (rc * (corr + wall) + wall, cc * (corr + wall) + wall)
     labels, n = ndimage.label(grid.free)  # default structure is 4-connectivity
     assert n == 1
@@ -397,27 +397,27 @@ def test_perfect_maze_shape_connectivity_and_tree(rc, cc, corr, wall):
 
 
 def test_perfect_maze_deterministic_and_seed_dependent():
-    a = mapgen.perfect_maze(8, 8, seed=1)
-    assert np.array_equal(a.free, mapgen.perfect_maze(8, 8, seed=1).free)
-    assert not np.array_equal(a.free, mapgen.perfect_maze(8, 8, seed=2).free)
+    a = generators.perfect_maze(8, 8, seed=1)
+    assert np.array_equal(a.free, generators.perfect_maze(8, 8, seed=1).free)
+    assert not np.array_equal(a.free, generators.perfect_maze(8, 8, seed=2).free)
 
 
 @pytest.mark.parametrize("density", [0.0, 0.1, 0.25, 0.5])
 def test_random_obstacles_density(density):
-    grid = mapgen.random_obstacles(40, 50, density, seed=3)
+    grid = generators.random_obstacles(40, 50, density, seed=3)
     assert grid.free.shape == (40, 50)
     measured = 1.0 - grid.free.mean()
     assert abs(measured - density) <= 1.0 / 2000
-    assert np.array_equal(grid.free, mapgen.random_obstacles(40, 50, density, seed=3).free)
+    assert np.array_equal(grid.free, generators.random_obstacles(40, 50, density, seed=3).free)
     if 0 < density:
         assert not np.array_equal(grid.free,
-                                  mapgen.random_obstacles(40, 50, density, seed=4).free)
+                                  generators.random_obstacles(40, 50, density, seed=4).free)
 
 
 @pytest.mark.parametrize("rows,cols,size,door", [(21, 31, 4, 1), (32, 32, 4, 2), (14, 20, 4, 2),
                                                  (10, 7, 1, 1), (9, 9, 3, 5)])
 def test_rooms_connected_with_walls(rows, cols, size, door):
-    grid = mapgen.rooms(rows, cols, size, door=door, seed=5)
+    grid = generators.rooms(rows, cols, size, door=door, seed=5)
     f = grid.free
     assert f.shape == (rows, cols)
     assert not f[0].any() and not f[-1].any() and not f[:, 0].any() and not f[:, -1].any()
@@ -434,11 +434,11 @@ def test_rooms_connected_with_walls(rows, cols, size, door):
 
 
 def test_corridor_shape_goal_start():
-    grid = mapgen.corridor(20)
+    grid = generators.corridor(20)
     assert grid.free.shape == (3, 22)
     assert grid.free[1, 1:21].all() and int(grid.free.sum()) == 20
     assert grid.starts == [(1, 1)] and grid.goals == [(20, 1)]
-    wide = mapgen.corridor(5, width=3)
+    wide = generators.corridor(5, width=3)
     assert wide.free.shape == (5, 7) and int(wide.free.sum()) == 15
     assert wide.starts == [(1, 2)] and wide.goals == [(5, 2)]
     for x, y in wide.starts + wide.goals:
@@ -448,19 +448,19 @@ def test_corridor_shape_goal_start():
 
 
 def test_empty_room():
-    grid = mapgen.empty_room(6, 9)
+    grid = generators.empty_room(6, 9)
     assert grid.free.shape == (6, 9)
     assert grid.free[1:-1, 1:-1].all() and int(grid.free.sum()) == 4 * 7
     assert grid.goals == [] and grid.starts == []
 
 
 @pytest.mark.parametrize("call,match", [
-    (lambda: mapgen.perfect_maze(0, 3), "rows_cells"),
-    (lambda: mapgen.perfect_maze(3, 3, corridor=0), "corridor"),
-    (lambda: mapgen.random_obstacles(5, 5, 1.5), "density"),
-    (lambda: mapgen.rooms(2, 8, 3), "rows"),
-    (lambda: mapgen.corridor(0), "length"),
-    (lambda: mapgen.empty_room(5, 2), "cols"),
+    (lambda: generators.perfect_maze(0, 3), "rows_cells"),
+    (lambda: generators.perfect_maze(3, 3, corridor=0), "corridor"),
+    (lambda: generators.random_obstacles(5, 5, 1.5), "density"),
+    (lambda: generators.rooms(2, 8, 3), "rows"),
+    (lambda: generators.corridor(0), "length"),
+    (lambda: generators.empty_room(5, 2), "cols"),
 ])
 def test_generator_bad_arguments(call, match):
     with pytest.raises(ValueError, match=match):
@@ -636,7 +636,7 @@ def test_text_map_errors(tmp_path, text, match):
 
 
 def test_write_text_map_errors(tmp_path):
-    grid = mapgen.empty_room(4, 4)
+    grid = generators.empty_room(4, 4)
     grid.goals = [(0, 0)]
     with pytest.raises(MapError, match=r"cannot write: goal \(0, 0\) is on an obstacle"):
         write_text_map(grid, tmp_path / "x.txt")

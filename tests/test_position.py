@@ -9,7 +9,7 @@ from amaranth.sim import Simulator
 
 from hdl.params import POSITION_FRACTION, HarmonicConfig
 from hdl.position import Position
-from sim.decision import position
+from sim.golden.decision import position
 
 F = POSITION_FRACTION
 CONFIGS = {
@@ -38,7 +38,7 @@ def rtl_run(config, points):
 
 
 def golden(config, points):
-    """The same from :func:`sim.decision.position`; outside the environment: ``(0, 0, 0, 0)``."""
+    """The same from :func:`sim.golden.decision.position`; outside the environment: ``(0, 0, 0, 0)``."""
     out = []
     for x, y in points:
         try:

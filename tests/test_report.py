@@ -88,9 +88,10 @@ def test_json_sections_and_values(quick_report):
 
 def test_cycle_model_table_matches_golden():
     from hdl.params import HarmonicConfig
-    from sim import golden, mapgen
+    from sim import golden
+    from sim.maps import generators
 
-    g = mapgen.perfect_maze(2, 3, corridor=3, wall=1, seed=2)
+    g = generators.perfect_maze(2, 3, corridor=3, wall=1, seed=2)
     cfg = HarmonicConfig(array=(6, 6), blocks=(2, 3), pmax=64, iters=3, hardware=False)
     goal = report.first_free(g.free)
     table = report.cycle_model_table(cfg, g.free, [goal])
@@ -103,9 +104,9 @@ def test_cycle_model_table_matches_golden():
 
 
 def test_min_bits_corridor():
-    from sim import mapgen
+    from sim.maps import generators
 
-    g = mapgen.corridor(10)
+    g = generators.corridor(10)
     mb = report.min_bits(g.free, g.goals)
     assert mb["bits"] is not None and 14 <= mb["bits"] <= 22
 

@@ -7,8 +7,10 @@ from amaranth.sim import Simulator
 from hdl.host import ID_VALUE, REGISTERS
 from hdl.params import HarmonicConfig
 from hdl.top import HarmonicTop
-from sim import bignum, golden, mapgen
-from sim.amaranth_host import AmaranthHost, load_items, unpack_values, value_addresses
+from sim import golden
+from sim.golden import bignum
+from sim.maps import generators
+from sim.hardware.amaranth_host import amaranth_session
 
 SMALL = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(2, 2), pmax=24,
                        schedule=(8, 16, 24), iters=3)
@@ -16,7 +18,7 @@ SMALL = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(2, 2), pmax=24,
 
 def _problem(config, seed=1, middle=True):
     er, ec = config.env_shape
-    grid = mapgen.random_obstacles(er, ec - 1, 0.15, seed=seed)
+    grid = generators.random_obstacles(er, ec - 1, 0.15, seed=seed)
     ys, xs = np.nonzero(grid.free)
     i = len(xs) // 2 if middle else -1
     return golden.prepare(grid.free, [(int(xs[i]), int(ys[i]))], config)
@@ -28,29 +30,23 @@ def rtl_run(config, problem, events=()):
     out = {}
 
     async def bench(ctx):
-        host = AmaranthHost(ctx, dut.bus)
+        host = amaranth_session(ctx, dut.bus, config)
         out["id"] = await host.read(REGISTERS["ID"])
-        await host.write_many(load_items(config, problem.const, problem.sat))
-        await host.write(REGISTERS["CONTROL"], 1)
+        await host.load_map(problem.const, problem.sat, verify=False)
+        await host.start()
         accepted, clock = [], 0
         for at, kind, x, y in events:
-            await ctx.tick().repeat(max(1, at - clock))
+            await host.bus.wait(max(1, at - clock))
             await host.event(kind, x, y)
-            await ctx.tick().repeat(2)
+            await host.bus.wait(2)
             accepted.append((await host.read(REGISTERS["EVENT_CYCLE"]), kind, x, y))
             clock = at + 6
-        status = await host.wait_done()
-        lo, hi, iters, sweeps, applied = await host.read_many(
-            [REGISTERS[n] for n in ("CYCLES_LO", "CYCLES_HI", "BLOCK_ITERATIONS", "SWEEPS",
-                                    "EVENTS")])
-        p = status >> 16
-        words = {}
-        for b, k, addrs in value_addresses(config, p):
-            words[(b, k)] = await host.read_many(addrs)
-        values, flags = unpack_values(config, words, config.env_shape)
-        out.update(status=("complete", "incomplete")[(status & 3) - 2], precision=p,
-                   cycles=lo | hi << 32, block_iterations=iters, sweeps=sweeps,
-                   events_applied=applied, values=values, flags=flags, events=accepted)
+        status = await host.wait_done(poll=64)
+        counters = await host.counters()
+        values, flags = await host.read_values(status.precision)
+        out.update(status=status.state, precision=status.precision, cycles=counters.cycles,
+                   block_iterations=counters.block_iterations, sweeps=counters.sweeps,
+                   events_applied=counters.events, values=values, flags=flags, events=accepted)
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)

@@ -1,4 +1,4 @@
-"""Speed and work benchmarks: ``python -m sim.bench --out DIR`` (``make bench``).
+"""Speed and work benchmarks: ``python -m sim.benchmarks --out DIR`` (``make bench``).
 
 Writes ``DIR/bench.json`` and ``DIR/bench.md``. Every speed is compared with a baseline
 measured in the same run: the exact golden-model iteration against a numpy float64 Jacobi
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from hdl.params import HarmonicConfig
-from sim import bignum, golden
+from sim import golden
 from sim.maps import load_map
 
 MAPS = Path(__file__).resolve().parents[1] / "examples" / "maps" / "movingai"
@@ -52,8 +52,8 @@ def iteration_speed(repeat: int = 7) -> list[dict]:
     t_float = _median_time(float_step, repeat * 10)
     for p in (255, 1024):
         v, _ = golden.jacobi(const, sat, p, max_iterations=50)
-        cv = golden._const_value(sat, p)
-        t = _median_time(lambda: golden._update(golden._padded(v), const, cv, p), repeat)
+        cv = golden.const_value(sat, p)
+        t = _median_time(lambda: golden.update(golden.padded(v), const, cv, p), repeat)
         rows.append({"grid": "66x72", "precision": p, "exact_ms": t * 1e3,
                      "float64_ms": t_float * 1e3, "ratio_vs_float64": t / t_float,
                      "hardware_us_150MHz": (p + 2) / 150.0})
@@ -104,7 +104,7 @@ def _table(rows: list[dict], keys: list[str]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sim.bench", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m sim.benchmarks", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="build/bench")
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args(argv)

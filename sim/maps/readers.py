@@ -30,18 +30,14 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
+from sim.maps.grid import GridMap, MapError, Scenario, file_error
+
 __all__ = [
-    "GridMap",
-    "MapError",
-    "Scenario",
     "load_map",
-    "parse_point",
     "read_image_map",
     "read_movingai_map",
     "read_ros_map",
@@ -57,196 +53,6 @@ MOVINGAI_BLOCKED = frozenset("@OTW")
 ROS_MODES = ("trinary", "scale", "raw")
 
 
-class MapError(ValueError):
-    """A map, scenario or point that cannot be read; the message is one line."""
-
-    def __init__(self, message: str) -> None:
-        super().__init__(" ".join(str(message).split()))
-
-
-def _fail(path: Any, problem: str) -> MapError:
-    """Build a :class:`MapError` of the form ``"<path>: <problem>"``."""
-    return MapError(f"{path}: {problem}")
-
-
-# --------------------------------------------------------------------------------------------
-# Data classes
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(eq=False)
-class GridMap:
-    """An environment grid.
-
-    Parameters
-    ----------
-    free : numpy.ndarray
-        Boolean array of shape ``(rows, cols)``; ``True`` is passable. Index as ``free[y, x]``.
-    goals : list of tuple of int
-        Goal cells ``(x, y)`` defined by the map itself (text ``G``); may be empty. Text maps
-        list them in row-major order (top row first, left to right).
-    starts : list of tuple of int
-        Start cells ``(x, y)`` defined by the map itself (text ``S``); may be empty.
-    name : str
-        Name of the map, normally the file stem.
-    resolution : float or None
-        Metres per cell for ROS maps, else ``None``.
-    origin : tuple of float or None
-        World ``(x, y)`` of the lower-left corner of the lower-left cell (ROS), else ``None``.
-    yaw : float
-        Rotation of the map in the world (ROS ``origin[2]``, radians); 0 for all other maps.
-
-    Notes
-    -----
-    Image row 0 is the top of the map while world y grows upwards, so row ``y`` of the array is
-    ``rows - 1 - y`` cells above the origin.
-    """
-
-    free: np.ndarray
-    goals: list[tuple[int, int]] = field(default_factory=list)
-    starts: list[tuple[int, int]] = field(default_factory=list)
-    name: str = "map"
-    resolution: float | None = None
-    origin: tuple[float, float] | None = None
-    yaw: float = 0.0
-
-    def __post_init__(self) -> None:
-        self.free = np.asarray(self.free, dtype=bool)
-        if self.free.ndim != 2:
-            raise MapError(f"map {self.name!r}: free must be 2-D, got shape {self.free.shape}")
-        self.goals = [(int(x), int(y)) for x, y in self.goals]
-        self.starts = [(int(x), int(y)) for x, y in self.starts]
-        if self.origin is not None:
-            self.origin = (float(self.origin[0]), float(self.origin[1]))
-        if self.resolution is not None:
-            self.resolution = float(self.resolution)
-
-    @property
-    def rows(self) -> int:
-        """Number of rows (map height in cells)."""
-        return int(self.free.shape[0])
-
-    @property
-    def cols(self) -> int:
-        """Number of columns (map width in cells)."""
-        return int(self.free.shape[1])
-
-    @property
-    def obstacle(self) -> np.ndarray:
-        """Boolean array, ``True`` where the cell is not passable (``~free``)."""
-        return ~self.free
-
-    def contains(self, x: int, y: int) -> bool:
-        """Return whether cell ``(x, y)`` lies inside the map."""
-        return 0 <= x < self.cols and 0 <= y < self.rows
-
-    def check_cell(self, point: tuple[int, int], what: str = "cell") -> tuple[int, int]:
-        """Check that ``point`` is a free cell of the map and return it as ``(x, y)``.
-
-        Parameters
-        ----------
-        point : tuple of int
-            Cell ``(x, y)``.
-        what : str
-            Word used in the error message, e.g. ``"goal"`` or ``"start"``.
-
-        Raises
-        ------
-        MapError
-            If the cell is outside the map or on an obstacle.
-        """
-        x, y = int(point[0]), int(point[1])
-        if not self.contains(x, y):
-            raise MapError(f"{what} ({x}, {y}) is outside the map {self.name!r} "
-                           f"({self.cols} columns x {self.rows} rows)")
-        if not self.free[y, x]:
-            raise MapError(f"{what} ({x}, {y}) is on an obstacle of the map {self.name!r}")
-        return x, y
-
-    def _frame(self) -> tuple[float, float, float]:
-        if self.resolution is None or self.origin is None:
-            raise MapError(f"map {self.name!r} has no resolution/origin (not a ROS map), "
-                           "so it has no world coordinates")
-        return self.resolution, self.origin[0], self.origin[1]
-
-    def world_to_cell(self, wx: float, wy: float) -> tuple[int, int]:
-        """Return the cell ``(x, y)`` that contains the world point ``(wx, wy)``.
-
-        The result is not clipped: use :meth:`contains` to check it is inside the map.
-
-        Raises
-        ------
-        MapError
-            If the map has no resolution and origin.
-        """
-        res, ox, oy = self._frame()
-        dx, dy = wx - ox, wy - oy
-        if self.yaw:
-            c, s = math.cos(self.yaw), math.sin(self.yaw)
-            dx, dy = c * dx + s * dy, -s * dx + c * dy
-        col = math.floor(dx / res)
-        up = math.floor(dy / res)
-        return col, self.rows - 1 - up
-
-    def cell_to_world(self, x: int, y: int) -> tuple[float, float]:
-        """Return the world coordinates of the centre of cell ``(x, y)``.
-
-        Raises
-        ------
-        MapError
-            If the map has no resolution and origin.
-        """
-        res, ox, oy = self._frame()
-        dx = (x + 0.5) * res
-        dy = (self.rows - 1 - y + 0.5) * res
-        if self.yaw:
-            c, s = math.cos(self.yaw), math.sin(self.yaw)
-            dx, dy = c * dx - s * dy, s * dx + c * dy
-        return ox + dx, oy + dy
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, GridMap):
-            return NotImplemented
-        return (self.free.shape == other.free.shape and bool(np.array_equal(self.free, other.free))
-                and self.goals == other.goals and self.starts == other.starts
-                and self.name == other.name and self.resolution == other.resolution
-                and self.origin == other.origin and self.yaw == other.yaw)
-
-    def __repr__(self) -> str:
-        extra = ""
-        if self.resolution is not None:
-            extra = f", resolution={self.resolution}, origin={self.origin}, yaw={self.yaw}"
-        return (f"GridMap(name={self.name!r}, rows={self.rows}, cols={self.cols}, "
-                f"free={int(self.free.sum())}, goals={self.goals}, starts={self.starts}{extra})")
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """One MovingAI scenario problem.
-
-    Attributes
-    ----------
-    bucket : int
-        Difficulty bucket (``floor(optimal_length / 4)`` in the benchmark sets).
-    map_name : str
-        Map path as written in the file (e.g. ``maps/dao/arena.map``).
-    width, height : int
-        Size of the map the problem was made for.
-    start, goal : tuple of int
-        Cells ``(x, y)``.
-    optimal_length : float
-        Shortest 8-connected path length, diagonal cost sqrt(2), no corner cutting.
-    """
-
-    bucket: int
-    map_name: str
-    width: int
-    height: int
-    start: tuple[int, int]
-    goal: tuple[int, int]
-    optimal_length: float
-
-
 # --------------------------------------------------------------------------------------------
 # Helpers
 # --------------------------------------------------------------------------------------------
@@ -257,13 +63,13 @@ def _read_text(path: Path) -> str:
         with open(path, encoding="utf-8", newline=None) as fh:
             return fh.read()
     except FileNotFoundError:
-        raise _fail(path, "file not found") from None
+        raise file_error(path, "file not found") from None
     except IsADirectoryError:
-        raise _fail(path, "is a directory, not a file") from None
+        raise file_error(path, "is a directory, not a file") from None
     except UnicodeDecodeError:
-        raise _fail(path, "not a text file (cannot decode as UTF-8)") from None
+        raise file_error(path, "not a text file (cannot decode as UTF-8)") from None
     except OSError as exc:
-        raise _fail(path, f"cannot read file: {exc.strerror or exc}") from None
+        raise file_error(path, f"cannot read file: {exc.strerror or exc}") from None
 
 
 def _strip_trailing_blank(lines: list[str]) -> list[str]:
@@ -341,17 +147,17 @@ def read_movingai_map(path: str | Path) -> GridMap:
     path = Path(path)
     lines = _strip_trailing_blank(_read_text(path).split("\n"))
     if not lines:
-        raise _fail(path, "empty file, expected a MovingAI header 'type octile'")
+        raise file_error(path, "empty file, expected a MovingAI header 'type octile'")
     first = lines[0].split()
     if len(first) != 2 or first[0] != "type":
-        raise _fail(path, f"line 1: expected 'type octile', got {lines[0].strip()!r}")
+        raise file_error(path, f"line 1: expected 'type octile', got {lines[0].strip()!r}")
     if first[1] != "octile":
-        raise _fail(path, f"line 1: unsupported map type {first[1]!r}, expected 'type octile'")
+        raise file_error(path, f"line 1: unsupported map type {first[1]!r}, expected 'type octile'")
     dims: dict[str, int] = {}
     i = 1
     while True:
         if i >= len(lines):
-            raise _fail(path, "header ends without a 'map' line")
+            raise file_error(path, "header ends without a 'map' line")
         words = lines[i].split()
         i += 1
         if words == ["map"]:
@@ -362,30 +168,30 @@ def read_movingai_map(path: str | Path) -> GridMap:
             except ValueError:
                 value = -1
             if value <= 0:
-                raise _fail(path, f"line {i}: {words[0]} must be a positive integer, "
+                raise file_error(path, f"line {i}: {words[0]} must be a positive integer, "
                                   f"got {words[1]!r}")
             dims[words[0]] = value
             continue
-        raise _fail(path, f"line {i}: expected 'height H', 'width W' or 'map' in the header, "
+        raise file_error(path, f"line {i}: expected 'height H', 'width W' or 'map' in the header, "
                           f"got {lines[i - 1].strip()!r}")
     for key in ("height", "width"):
         if key not in dims:
-            raise _fail(path, f"header has no '{key}' line")
+            raise file_error(path, f"header has no '{key}' line")
     height, width = dims["height"], dims["width"]
     body = [line.rstrip() for line in lines[i:]]
     if len(body) != height:
-        raise _fail(path, f"header says height {height} but the map has {len(body)} rows")
+        raise file_error(path, f"header says height {height} but the map has {len(body)} rows")
     free = np.zeros((height, width), dtype=bool)
     known = MOVINGAI_PASSABLE | MOVINGAI_BLOCKED
     for y, row in enumerate(body):
         lineno = i + y + 1
         if len(row) != width:
-            raise _fail(path, f"line {lineno}: row {y} has {len(row)} characters, "
+            raise file_error(path, f"line {lineno}: row {y} has {len(row)} characters, "
                               f"header says width {width}")
         bad = set(row) - known
         if bad:
             ch = min(bad)
-            raise _fail(path, f"line {lineno}: unknown map character {ch!r} at column "
+            raise file_error(path, f"line {lineno}: unknown map character {ch!r} at column "
                               f"{row.index(ch)} (expected one of . G S @ O T W)")
         free[y] = [c in MOVINGAI_PASSABLE for c in row]
     return GridMap(free=free, goals=[], starts=[], name=_stem(path))
@@ -423,16 +229,16 @@ def read_scen(path: str | Path) -> list[Scenario]:
     path = Path(path)
     lines = _read_text(path).split("\n")
     if not lines or not lines[0].strip():
-        raise _fail(path, "line 1: expected 'version 1', got an empty line")
+        raise file_error(path, "line 1: expected 'version 1', got an empty line")
     head = lines[0].split()
     if len(head) != 2 or head[0] != "version":
-        raise _fail(path, f"line 1: expected 'version 1', got {lines[0].strip()!r}")
+        raise file_error(path, f"line 1: expected 'version 1', got {lines[0].strip()!r}")
     try:
         version = float(head[1])
     except ValueError:
         version = math.nan
     if version != 1.0:
-        raise _fail(path, f"line 1: unsupported scenario version {head[1]!r}, expected 1")
+        raise file_error(path, f"line 1: unsupported scenario version {head[1]!r}, expected 1")
     out: list[Scenario] = []
     for lineno, line in enumerate(lines[1:], start=2):
         if not line.strip():
@@ -441,23 +247,23 @@ def read_scen(path: str | Path) -> list[Scenario]:
         if len(fields) != 9:
             fields = line.split()
         if len(fields) != 9:
-            raise _fail(path, f"line {lineno}: expected 9 tab-separated fields, got "
+            raise file_error(path, f"line {lineno}: expected 9 tab-separated fields, got "
                               f"{len(fields)}")
         try:
             bucket, width, height, sx, sy, gx, gy = (
                 int(fields[k]) for k in (0, 2, 3, 4, 5, 6, 7))
             length = float(fields[8])
         except ValueError:
-            raise _fail(path, f"line {lineno}: bucket, width, height and coordinates must be "
+            raise file_error(path, f"line {lineno}: bucket, width, height and coordinates must be "
                               "integers and the length a number") from None
         if width <= 0 or height <= 0:
-            raise _fail(path, f"line {lineno}: width and height must be positive")
+            raise file_error(path, f"line {lineno}: width and height must be positive")
         for what, (x, y) in (("start", (sx, sy)), ("goal", (gx, gy))):
             if not (0 <= x < width and 0 <= y < height):
-                raise _fail(path, f"line {lineno}: {what} ({x}, {y}) is outside the declared "
+                raise file_error(path, f"line {lineno}: {what} ({x}, {y}) is outside the declared "
                                   f"{width}x{height} map")
         if not length >= 0 or math.isinf(length):
-            raise _fail(path, f"line {lineno}: optimal length must be a finite number >= 0, "
+            raise file_error(path, f"line {lineno}: optimal length must be a finite number >= 0, "
                               f"got {fields[8]!r}")
         out.append(Scenario(bucket=bucket, map_name=fields[1].strip(), width=width,
                             height=height, start=(sx, sy), goal=(gx, gy),
@@ -468,7 +274,7 @@ def read_scen(path: str | Path) -> list[Scenario]:
 def _yaml_number(path: Path, doc: dict, key: str) -> float:
     value = doc[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(path, f"key {key!r} must be a number, got {value!r}")
+        raise file_error(path, f"key {key!r} must be a number, got {value!r}")
     return float(value)
 
 
@@ -510,34 +316,34 @@ def read_ros_map(path_yaml: str | Path, *, unknown_as_obstacle: bool = True) -> 
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise _fail(path, f"invalid YAML: {str(exc).splitlines()[0]}") from None
+        raise file_error(path, f"invalid YAML: {str(exc).splitlines()[0]}") from None
     if not isinstance(doc, dict):
-        raise _fail(path, "not a ROS map YAML (expected a mapping with key 'image')")
+        raise file_error(path, "not a ROS map YAML (expected a mapping with key 'image')")
     for key in ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh"):
         if key not in doc:
-            raise _fail(path, f"missing key {key!r}")
+            raise file_error(path, f"missing key {key!r}")
     if not isinstance(doc["image"], str) or not doc["image"].strip():
-        raise _fail(path, f"key 'image' must be a file name, got {doc['image']!r}")
+        raise file_error(path, f"key 'image' must be a file name, got {doc['image']!r}")
     resolution = _yaml_number(path, doc, "resolution")
     if not resolution > 0 or math.isinf(resolution):
-        raise _fail(path, f"key 'resolution' must be > 0, got {doc['resolution']!r}")
+        raise file_error(path, f"key 'resolution' must be > 0, got {doc['resolution']!r}")
     origin = doc["origin"]
     if (not isinstance(origin, (list, tuple)) or len(origin) not in (2, 3)
             or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in origin)):
-        raise _fail(path, f"key 'origin' must be [x, y, yaw], got {origin!r}")
+        raise file_error(path, f"key 'origin' must be [x, y, yaw], got {origin!r}")
     negate = doc["negate"]
     if negate not in (0, 1) or not isinstance(negate, (int, bool)):
-        raise _fail(path, f"key 'negate' must be 0 or 1, got {negate!r}")
+        raise file_error(path, f"key 'negate' must be 0 or 1, got {negate!r}")
     occ_th = _yaml_number(path, doc, "occupied_thresh")
     free_th = _yaml_number(path, doc, "free_thresh")
     for key, value in (("occupied_thresh", occ_th), ("free_thresh", free_th)):
         if not 0.0 <= value <= 1.0:
-            raise _fail(path, f"key {key!r} must be between 0 and 1, got {value}")
+            raise file_error(path, f"key {key!r} must be between 0 and 1, got {value}")
     if free_th > occ_th:
-        raise _fail(path, f"free_thresh {free_th} is above occupied_thresh {occ_th}")
+        raise file_error(path, f"free_thresh {free_th} is above occupied_thresh {occ_th}")
     mode = doc.get("mode", "trinary")
     if mode not in ROS_MODES:
-        raise _fail(path, f"key 'mode' must be one of trinary, scale, raw; got {mode!r}")
+        raise file_error(path, f"key 'mode' must be one of trinary, scale, raw; got {mode!r}")
 
     image = Path(doc["image"])
     if not image.is_absolute():
@@ -545,7 +351,7 @@ def read_ros_map(path_yaml: str | Path, *, unknown_as_obstacle: bool = True) -> 
     try:
         value = _load_pixels(image, gray="mean")
     except _ImageProblem as exc:
-        raise _fail(path, f"image {str(image)!r}: {exc}") from None
+        raise file_error(path, f"image {str(image)!r}: {exc}") from None
     if negate:
         value = 255.0 - value
     if mode == "raw":
@@ -588,11 +394,11 @@ def read_image_map(path: str | Path, *, threshold: float = 0.5) -> GridMap:
     """
     path = Path(path)
     if not 0.0 <= threshold <= 1.0:
-        raise _fail(path, f"threshold must be between 0 and 1, got {threshold}")
+        raise file_error(path, f"threshold must be between 0 and 1, got {threshold}")
     try:
         lum = _load_pixels(path, gray="luma")
     except _ImageProblem as exc:
-        raise _fail(path, str(exc)) from None
+        raise file_error(path, str(exc)) from None
     return GridMap(free=lum >= threshold * 255.0, goals=[], starts=[], name=path.stem)
 
 
@@ -618,22 +424,22 @@ def read_text_map(path: str | Path) -> GridMap:
     path = Path(path)
     lines = _strip_trailing_blank([line.rstrip() for line in _read_text(path).split("\n")])
     if not lines:
-        raise _fail(path, "empty map: no rows")
+        raise file_error(path, "empty map: no rows")
     width = len(lines[0])
     if width == 0:
-        raise _fail(path, "line 1: empty row")
+        raise file_error(path, "line 1: empty row")
     free = np.zeros((len(lines), width), dtype=bool)
     goals: list[tuple[int, int]] = []
     starts: list[tuple[int, int]] = []
     for y, row in enumerate(lines):
         if len(row) != width:
-            raise _fail(path, f"line {y + 1}: ragged rows: row has {len(row)} characters, "
+            raise file_error(path, f"line {y + 1}: ragged rows: row has {len(row)} characters, "
                               f"first row has {width}")
         for x, ch in enumerate(row):
             if ch == "#":
                 continue
             if ch not in ".GS":
-                raise _fail(path, f"line {y + 1}: unknown map character {ch!r} at column {x} "
+                raise file_error(path, f"line {y + 1}: unknown map character {ch!r} at column {x} "
                                   "(expected # . G S)")
             free[y, x] = True
             if ch == "G":
@@ -665,16 +471,16 @@ def write_text_map(grid: GridMap, path: str | Path) -> None:
             try:
                 x, y = grid.check_cell(cell, what)
             except MapError as exc:
-                raise _fail(path, f"cannot write: {exc}") from None
+                raise file_error(path, f"cannot write: {exc}") from None
             if chars[y, x] in "GS" and chars[y, x] != ch:
-                raise _fail(path, f"cannot write: cell ({x}, {y}) is both a goal and a start")
+                raise file_error(path, f"cannot write: cell ({x}, {y}) is both a goal and a start")
             chars[y, x] = ch
     text = "".join("".join(row) + "\n" for row in chars)
     try:
         with open(path, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
     except OSError as exc:
-        raise _fail(path, f"cannot write file: {exc.strerror or exc}") from None
+        raise file_error(path, f"cannot write file: {exc.strerror or exc}") from None
 
 
 def load_map(path: str | Path, *, unknown_as_obstacle: bool = True,
@@ -710,16 +516,16 @@ def load_map(path: str | Path, *, unknown_as_obstacle: bool = True,
     if suffix in IMAGE_SUFFIXES:
         return read_image_map(path, threshold=threshold)
     if suffix == ".scen":
-        raise _fail(path, "is a scenario file, not a map (use it with the map it names)")
+        raise file_error(path, "is a scenario file, not a map (use it with the map it names)")
     try:
         with open(path, "rb") as fh:
             head = fh.read(512)
     except FileNotFoundError:
-        raise _fail(path, "file not found") from None
+        raise file_error(path, "file not found") from None
     except IsADirectoryError:
-        raise _fail(path, "is a directory, not a file") from None
+        raise file_error(path, "is a directory, not a file") from None
     except OSError as exc:
-        raise _fail(path, f"cannot read file: {exc.strerror or exc}") from None
+        raise file_error(path, f"cannot read file: {exc.strerror or exc}") from None
     if head.lstrip().startswith(b"type "):
         return read_movingai_map(path)
     if suffix == ".txt":
@@ -730,38 +536,10 @@ def load_map(path: str | Path, *, unknown_as_obstacle: bool = True,
         return read_image_map(path, threshold=threshold)
     if head and all(c in b"#.GS \t\r\n" for c in head):
         return read_text_map(path)
-    raise _fail(path, f"unknown map format (suffix {path.suffix or 'none'!r}); expected .map, "
+    raise file_error(path, f"unknown map format (suffix {path.suffix or 'none'!r}); expected .map, "
                       ".yaml, .txt or an image")
 
 
 def _looks_like_image(head: bytes) -> bool:
     magics = (b"\x89PNG", b"\xff\xd8\xff", b"GIF8", b"BM", b"II*\x00", b"MM\x00*")
     return head.startswith(magics) or bool(re.match(rb"P[1-6]\s", head))
-
-
-def parse_point(text: str) -> tuple[int, int]:
-    """Parse a cell given as ``"X,Y"`` (column, row).
-
-    Parameters
-    ----------
-    text : str
-        Two non-negative integers separated by a comma; spaces around them are allowed.
-
-    Returns
-    -------
-    tuple of int
-        ``(x, y)``.
-
-    Raises
-    ------
-    MapError
-        If the text is not of that form.
-    """
-    m = re.fullmatch(r"\s*([+-]?\d+)\s*,\s*([+-]?\d+)\s*", str(text))
-    if not m:
-        raise MapError(f"point {text!r}: expected X,Y with two integers, e.g. 3,4")
-    x, y = int(m.group(1)), int(m.group(2))
-    if x < 0 or y < 0:
-        raise MapError(f"point {text!r}: coordinates must be non-negative (x is the column, "
-                       "y the row, 0,0 the top-left cell)")
-    return x, y

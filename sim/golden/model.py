@@ -6,7 +6,7 @@ visit with early stop, sweeps until no block changes, the stuck-node check, the 
 schedule, border storage that holds the other blocks' edges *as last written*, dynamic
 goal/obstacle events with the rising/falling rule, and the cycle count of every step.
 
-Values are exact integers of any precision (:mod:`sim.bignum`); everything is whole-array
+Values are exact integers of any precision (:mod:`sim.golden.bignum`); everything is whole-array
 numpy, with Python loops only over blocks, iterations and digits.
 """
 
@@ -19,7 +19,8 @@ import numpy as np
 from scipy import ndimage
 
 from hdl.params import EVENT_LATENCY, HarmonicConfig
-from sim import bignum
+import sim.golden.bignum as bignum
+from sim.golden.update import const_value, stuck, update
 
 __all__ = [
     "Event",
@@ -29,17 +30,12 @@ __all__ = [
     "prepare",
     "GoldenModel",
     "Result",
-    "block_iteration",
-    "jacobi",
-    "stuck_mask",
 ]
 
 #: Host commands that change a node while the array runs.
 EVENT_KINDS = ("set_goal", "clear_goal", "set_obstacle", "clear_obstacle")
 #: Commands that can only raise the update (the others can only lower it).
 RAISING = frozenset({"set_goal", "clear_obstacle"})
-
-_NEIGHBOURS = ((-1, 0), (1, 0), (0, 1), (0, -1))  # N, S, E, W as (drow, dcol)
 
 
 @dataclass(frozen=True)
@@ -59,91 +55,6 @@ class Event:
     @property
     def raising(self) -> bool:
         return self.kind in RAISING
-
-
-# -- the update, on a plain grid (outside = obstacle) -----------------------------------------
-def _padded(digits: np.ndarray) -> np.ndarray:
-    return np.pad(digits, ((0, 0), (1, 1), (1, 1)))
-
-
-def _update(padded: np.ndarray, const: np.ndarray, const_value: np.ndarray, precision: int):
-    """Jacobi update of the interior of ``padded`` (halo included), constants kept."""
-    new = bignum.sum4_shr2(padded[:, :-2, 1:-1], padded[:, 2:, 1:-1],
-                           padded[:, 1:-1, 2:], padded[:, 1:-1, :-2], precision)
-    return np.where(const[None], const_value, new)
-
-
-def _stuck(padded: np.ndarray, const: np.ndarray) -> np.ndarray:
-    """Free nodes with no strictly greater 4-neighbour, on the values of ``padded``."""
-    centre = padded[:, 1:-1, 1:-1]
-    higher = (bignum.greater(padded[:, :-2, 1:-1], centre)
-              | bignum.greater(padded[:, 2:, 1:-1], centre)
-              | bignum.greater(padded[:, 1:-1, 2:], centre)
-              | bignum.greater(padded[:, 1:-1, :-2], centre))
-    return ~const & ~higher
-
-
-def _const_value(sat: np.ndarray, precision: int) -> np.ndarray:
-    return np.where(sat[None], bignum.ones(precision, sat.shape), np.uint64(0))
-
-
-def stuck_mask(values: np.ndarray, const: np.ndarray, precision: int) -> np.ndarray:
-    """Stuck nodes of a whole grid given as digits (outside = obstacle)."""
-    return _stuck(_padded(values), const)
-
-
-def block_iteration(values, const, sat, precision: int):
-    """One Jacobi iteration of a single block whose outside is obstacle.
-
-    Parameters
-    ----------
-    values : ndarray of object
-        Python ints, the block's values at ``precision`` (constants hold 0 or ``2**p - 1``).
-    const, sat : ndarray of bool
-        Constant flag and Sat (goal) bit of every node.
-    precision : int
-        Bits of the values.
-
-    Returns
-    -------
-    new_values : ndarray of object
-        Values after the iteration.
-    changed : bool
-        Whether any node changed.
-    stuck : ndarray of bool
-        Stuck nodes evaluated on the *input* values (as the hardware's LSB-first comparator
-        does during the pass).
-    """
-    const = np.asarray(const, dtype=bool)
-    sat = np.asarray(sat, dtype=bool)
-    digits = bignum.from_ints(values, precision)
-    padded = _padded(digits)
-    new = _update(padded, const, _const_value(sat, precision), precision)
-    changed = bool((~bignum.equal(new, digits)).any())
-    return bignum.to_ints(new), changed, _stuck(padded, const)
-
-
-def jacobi(const: np.ndarray, sat: np.ndarray, precision: int, *, start=None,
-           max_iterations: int | None = None):
-    """Plain Jacobi on the whole grid at one precision until nothing changes.
-
-    Returns
-    -------
-    values : ndarray
-        Digits of the fixed point (or of the last iterate when ``max_iterations`` stops it).
-    iterations : int
-        Iterations done, the last (unchanged) one included.
-    """
-    cv = _const_value(sat, precision)
-    v = np.where(const[None], cv, 0).astype(np.uint64) if start is None else start.copy()
-    it = 0
-    while max_iterations is None or it < max_iterations:
-        new = _update(_padded(v), const, cv, precision)
-        it += 1
-        if np.array_equal(new, v):
-            break
-        v = new
-    return v, it
 
 
 # -- loading a problem -----------------------------------------------------------------------
@@ -292,7 +203,7 @@ class GoldenModel:
     def _clear(self):
         """Clear pass: free nodes to 0, constants to their value, border storage to 0."""
         self.cycles += self.config.clear_cycles()
-        self.values = np.where(self.const[None], _const_value(self.sat, self.precision),
+        self.values = np.where(self.const[None], const_value(self.sat, self.precision),
                                np.uint64(0)).astype(np.uint64)
         self._alloc_border()
         self.tainted = False
@@ -300,7 +211,7 @@ class GoldenModel:
     def _raise_precision(self, new: int):
         d = new - self.precision
         self.values = bignum.shift_left(self.values, d, new)
-        self.values = np.where(self.const[None], _const_value(self.sat, new), self.values)
+        self.values = np.where(self.const[None], const_value(self.sat, new), self.values)
         for name in ("north", "south", "west", "east"):
             setattr(self, name, bignum.shift_left(getattr(self, name), d, new))
         self.precision = new
@@ -315,7 +226,7 @@ class GoldenModel:
         c, p = self.config, self.precision
         bi, bj, rs, cs = self._block_slices(block)
         const, sat = self.const[rs, cs], self.sat[rs, cs]
-        cv = _const_value(sat, p)
+        cv = const_value(sat, p)
         L = self.values.shape[0]
         padded = np.zeros((L, c.rows + 2, c.cols + 2), dtype=np.uint64)
         padded[:, 0, 1:-1] = self.north[:, bi, bj]
@@ -325,11 +236,11 @@ class GoldenModel:
         padded[:, 1:-1, 1:-1] = self.values[:, rs, cs]
         first_changed = False
         for it in range(c.iters):
-            new = _update(padded, const, cv, p)
+            new = update(padded, const, cv, p)
             changed = bool((~bignum.equal(new, padded[:, 1:-1, 1:-1])).any())
             if it == 0:
                 first_changed = changed
-                self._visit_stuck += int(_stuck(padded, const).sum())
+                self._visit_stuck += int(stuck(padded, const).sum())
             self.block_iterations += 1
             padded[:, 1:-1, 1:-1] = new
             if not changed:

@@ -22,7 +22,7 @@ def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarr
     log2_values : ndarray of float
         ``log2(v / 2**p)`` per cell (``-inf`` for 0).
     obstacle, goal : ndarray of bool
-    paths : iterable of :class:`sim.trajectory.Path`
+    paths : iterable of :class:`sim.planning.trajectory.Path`
     out : path of the PNG
     """
     rows, cols = obstacle.shape

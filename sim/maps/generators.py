@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.maps import GridMap
+from sim.maps.grid import GridMap
 
 __all__ = ["corridor", "empty_room", "perfect_maze", "random_obstacles", "rooms"]
 

@@ -6,7 +6,7 @@ Two ways to climb the potential from a start:
   neighbour). With no stuck node it always reaches a goal: every free node has a strictly
   greater neighbour, so the values strictly increase and the walk cannot cycle.
 - :func:`robot_path`: the continuous path of a robot that follows the direction of the
-  decision module (:func:`sim.decision.decide`, the hardware's arithmetic) in small steps,
+  decision module (:func:`sim.golden.decision.decide`, the hardware's arithmetic) in small steps,
   with the nearest node given by the position module's rule (cell ``(X, Y)`` covers
   ``[X, X+1) x [Y, Y+1)``). Where a step would enter an obstacle, the robot takes one
   discrete step instead, as a robot's low-level controller would.
@@ -109,10 +109,10 @@ def robot_path(values: np.ndarray, free: np.ndarray, goal: np.ndarray, start: tu
         Default: 8 steps per cell of the map.
     decider : callable, optional
         ``decider(x, y)`` gives the decision (``valid``, ``dx``, ``dy``) at node ``(x, y)``;
-        default :func:`sim.decision.decide` on ``values`` (e.g. the simulated hardware's
+        default :func:`sim.golden.decision.decide` on ``values`` (e.g. the simulated hardware's
         decisions read through the host interface instead).
     """
-    from sim.decision import decide
+    from sim.golden.decision import decide
 
     def default_decider(x, y):
         return decide(values[y, x], _value(values, x + 1, y), _value(values, x, y - 1),

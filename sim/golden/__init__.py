@@ -1,0 +1,18 @@
+"""The golden model: exact arithmetic and the control unit's schedule replayed on it.
+
+- :mod:`~sim.golden.bignum`: exact integers of any precision as arrays of 32-bit digits;
+- :mod:`~sim.golden.update`: SPEC section 2 on whole grids (update, stuck test, plain Jacobi);
+- :mod:`~sim.golden.model`: :class:`GoldenModel`, the block-synchronous run with precision
+  levels, events and the cycle count of every step;
+- :mod:`~sim.golden.decision`: the decision and position modules' arithmetic.
+
+The names most callers need are importable from this package directly.
+"""
+
+from sim.golden.model import (EVENT_KINDS, RAISING, Event, GoldenModel, Problem, Result,
+                              prepare)
+from sim.golden.update import (block_iteration, const_value, jacobi, padded, stuck, stuck_mask,
+                               update)
+
+__all__ = ["Event", "EVENT_KINDS", "RAISING", "Problem", "prepare", "GoldenModel", "Result",
+           "block_iteration", "const_value", "jacobi", "padded", "stuck", "stuck_mask", "update"]
