@@ -9,8 +9,9 @@ Logic-cell estimate
 A Virtex-4 logic cell is one LUT4 and one flip-flop (a slice holds two of each), and ISE packs
 a LUT and an unrelated flip-flop into the same cell. So the estimate is
 ``logic_cells = max(LUT, FF + SRL16E)`` (an SRL16E takes the LUT of a cell). The paper's
-figures to compare with are 26 logic cells per node and 458 per 3x6 cluster, counters
-included. (Yosys' own "Estimated number of LCs" line assumes 7-series and is not used.)
+figures to compare with (logic cells per node and per cluster, counters included) and the
+XC4VLX160's resources are read from :mod:`sim.paper`. (Yosys' own "Estimated number of LCs"
+line assumes 7-series and is not used.)
 
 Command line: ``python -m gen.synth --unit node|cluster|array [--pmax P] [--array RxC]
 [--cluster RxC] [--json]``.
@@ -26,6 +27,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from hdl.params import HarmonicConfig
+from sim.paper import DEVICE, PAPER
 
 __all__ = ["SynthError", "yosys_command", "synth_xc4v", "synth_unit", "main"]
 
@@ -120,10 +124,8 @@ def synth_unit(config, unit: str, work_dir=None) -> dict:
         return synth_xc4v(path, unit)
 
 
-_PAPER = {"node": 26, "cluster": 458}
-#: XC4VLX160 resources (Xilinx DS112): 135,168 logic cells, 288 RAMB16.
-DEVICE_LOGIC_CELLS = 135_168
-DEVICE_RAMB16 = 288
+#: The paper's logic cells of the units it gives a figure for.
+_PAPER_CELLS = {"node": PAPER["node_logic_cells"], "cluster": PAPER["cluster_logic_cells"]}
 
 
 def _pair(text: str) -> tuple[int, int]:
@@ -135,13 +137,15 @@ def _pair(text: str) -> tuple[int, int]:
 
 
 def main(argv=None) -> int:
-    from hdl.params import HarmonicConfig
+    """``python -m gen.synth``: Yosys area of one unit; returns the exit status."""
+    default = HarmonicConfig()
     parser = argparse.ArgumentParser(prog="python -m gen.synth",
                                      description="Yosys xc4v area of one unit")
     parser.add_argument("--unit", choices=("node", "cluster", "array"), default="cluster")
-    parser.add_argument("--pmax", type=int, default=255)
+    parser.add_argument("--pmax", type=int, default=default.pmax)
     parser.add_argument("--array", type=_pair, default=None, help="RxC nodes (array unit)")
-    parser.add_argument("--cluster", type=_pair, default=(3, 6), help="RxC nodes per cluster")
+    parser.add_argument("--cluster", type=_pair, default=default.cluster,
+                        help="RxC nodes per cluster")
     parser.add_argument("--json", action="store_true", help="print the counts as JSON")
     parser.add_argument("--verilog", metavar="FILE",
                         help="synthesise this file (e.g. a generated top.v) instead of a unit")
@@ -171,12 +175,15 @@ def main(argv=None) -> int:
     print(f"Yosys synth_xilinx -family xc4v, {what} ({result['seconds']} s)")
     for name, value in rows:
         print(f"  {name:<30} {value:>7}")
-    if args.unit in _PAPER:
-        print(f"  {'paper (ISE 9.2i), logic cells':<30} {_PAPER[args.unit]:>7}")
+    if args.unit in _PAPER_CELLS:
+        print(f"  {'paper (ISE 9.2i), logic cells':<30} {_PAPER_CELLS[args.unit]:>7}")
     if args.verilog:
-        print(f"  {'XC4VLX160 logic cells':<30} {DEVICE_LOGIC_CELLS:>7}  "
-              f"({100 * result['logic_cells'] / DEVICE_LOGIC_CELLS:.0f} %; paper: 97 %)")
-        print(f"  {'XC4VLX160 RAMB16':<30} {DEVICE_RAMB16:>7}  (paper: 264 + 24)")
+        cells, name = DEVICE["logic_cells"], DEVICE["name"]
+        print(f"  {name + ' logic cells':<30} {cells:>7}  "
+              f"({100 * result['logic_cells'] / cells:.0f} %; "
+              f"paper: {100 * PAPER['device_share']:.0f} %)")
+        print(f"  {name + ' RAMB16':<30} {DEVICE['ramb16']:>7}  "
+              f"(paper: {PAPER['cluster_rams']} + {PAPER['border_rams']})")
     return 0
 
 

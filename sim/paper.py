@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["PAPER", "DEVICE"]
+__all__ = ["PAPER", "DEVICE", "contraction_gamma"]
 
 #: Figures of the paper.
 PAPER = {
@@ -27,15 +27,27 @@ PAPER = {
     # -- speed --
     "software_us_per_iteration_72x66": 200.0,   # Pentium 4, 2 GHz
     "speed_factor_p128": 200.0,                 # "up to 200x"
+    "speed_factor_precision": 128,              # the precision of speed_factor_p128
     "speed_factor_max": 800.0,                  # "up to 800x"
     "speed_factor_maze19008": 540.0,            # 19008 nodes, 4 blocks, p = 255, I = 6
     "iterations_maze19008": 20000,              # "about 20000 iterations"
     "software_seconds_maze19008": 4.0,          # "some 4 seconds on a PC"
     "blocks_increasing_gain": (2.0, 4.0),       # "divides the computation time by 2 to 4"
     "increasing_precision_gain": 2.0,           # "about 2x when very large precisions"
+    # -- convergence --
+    "contraction_gamma": "1 - (pi^2/4)(1/N^2 + 1/M^2)",  # N x M environment, see below
     # -- precision --
     "corridor_bits_per_cell": math.log2(1.0 / (2.0 - math.sqrt(3.0))),  # O(L); 1.9 per cell
 }
+
+
+def contraction_gamma(n: int, m: int) -> float:
+    """The paper's contraction coefficient of an ``n`` x ``m`` environment.
+
+    ``gamma ~ 1 - (pi^2/4)(1/N^2 + 1/M^2)``; the report compares it with the measured rate.
+    """
+    return 1 - (math.pi ** 2 / 4) * (1 / n ** 2 + 1 / m ** 2)
+
 
 #: The paper's chip: Xilinx XC4VLX160-ff1513-12 (DS112).
 DEVICE = {
