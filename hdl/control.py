@@ -3,44 +3,48 @@
 It is the hardware twin of :class:`sim.golden.GoldenModel`: the same states in the same
 order, spending exactly the cycles that ``hdl/params.py`` names (``docs/architecture.md``).
 
-Sequence of a run::
+Sequence of a run (the FSM's states)::
 
-    CLEAR   every block: enter (3), a pass writing Sat/0 to all value words (pmax + 2)
-    LEVEL   1 cycle: precision = schedule[level]
-    sweep:  for every block b:
-              BOUNDARY  due events: apply (raising, rising phase) or hold; else enter block b
-              E1 E2     Sat word, flag word (BOUNDARY was E0)
-              ITER      iterations of p + 2 cycles; the cycle after each one decides (early
-                        stop: no node changed, or I iterations done)
-            SWEEP_END 1 cycle: converged? then held events, completion, next level, restart
-    DONE    counters stop; an event restarts the run at the current precision
+    START      not counted: counters to 0, first level, clear pass from block 0
+    E0 E1 E2   block entry: Sat word, flag word, first read address (BLOCK_ENTER_CYCLES)
+    PASS       p + 2 cycles: the clear pass of a block (Sat/0 to every value word) or an
+               iteration; the cycle after an iteration decides (early stop: no node changed,
+               or I iterations done)
+    LEVEL      1 cycle: precision = schedule[level], a rising phase, the first sweep
+    BOUNDARY   before every visit: a due event is applied (raising, rising phase) or held
+               (HOLD_CYCLES); with none left, this cycle is E0 of the visit
+    SWEEP_END  1 cycle: converged? then held events, completion, next level or restart
+    HELD_RAISE, HELD_LOWER   held events applied at a converged sweep, one after the other
+    DONE       counters stop; an event restarts the run at the current precision
+    READ_E0 .. READ_PASS     when stopped: one read-only pass over the robot's block
 
-Events (goal/obstacle changes) are read-modify-writes of one node's words through the array's
-host word port: flag word, Sat word, then ``pmax + 1`` words at two cycles each.
+Events are applied by :class:`hdl.events.EventEngine` (3 + 2 * (pmax + 1) cycles). The state
+that takes an event is the engine's take cycle; the control then waits in a state named after
+where it goes when the engine is done: ``APPLY`` (back to BOUNDARY), ``APPLY_HELD_RAISE`` and
+``APPLY_HELD_LOWER`` (the next held event of that kind, or a rising/falling sweep).
 """
 
 from __future__ import annotations
 
 from amaranth.hdl import Array as ValueArray
-from amaranth.hdl import Cat, Const, Module, Mux, Signal
+from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import data, fifo, wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.counters import attach_counters
+from hdl.events import EventEngine, EventLayout
 from hdl.links import ArrayHostLink, ControlBus
-from hdl.params import RAM_WIDTH, HarmonicConfig
+from hdl.params import HarmonicConfig
 
-__all__ = ["Control", "EventLayout", "EVENT_CODES", "MAX_LEVELS", "COUNTER_WIDTHS"]
+__all__ = ["Control", "MAX_LEVELS", "COUNTER_WIDTHS", "STATUS"]
 
-#: Host command codes of the events (``docs/architecture.md``, Events).
-EVENT_CODES = {"set_goal": 0, "clear_obstacle": 1, "set_obstacle": 2, "clear_goal": 3}
 #: Precision levels the schedule register file holds.
 MAX_LEVELS = 16
 #: Widths of the status counters.
 COUNTER_WIDTHS = {"cycles": 48, "block_iterations": 32, "sweeps": 32, "events": 16}
 #: Depth of the incoming and of each held event FIFO.
 EVENT_FIFO_DEPTH = 16
-
+#: Codes of the ``status`` output.
 STATUS = {"idle": 0, "running": 1, "complete": 2, "incomplete": 3}
 
 
@@ -51,22 +55,6 @@ def _check_config(config) -> HarmonicConfig:
         raise ValueError(f"schedule has {len(config.schedule)} levels, more than the "
                          f"{MAX_LEVELS} the control holds")
     return config
-
-
-class EventLayout(data.StructLayout):
-    """An event as the control stores it: command and node location.
-
-    Fields: ``kind`` (2 bits, :data:`EVENT_CODES`; codes 0 and 1 raise the potential),
-    ``block``, ``cluster`` (raster index in the array) and ``bit`` (node in the cluster word).
-    """
-
-    def __init__(self, config: HarmonicConfig):
-        super().__init__({
-            "kind": 2,
-            "block": range(max(2, config.n_blocks)),
-            "cluster": range(max(2, config.n_clusters)),
-            "bit": range(RAM_WIDTH),
-        })
 
 
 class Control(wiring.Component):
@@ -97,7 +85,7 @@ class Control(wiring.Component):
     robot_block : In
         Block of the robot (for ``decide``).
     event, event_valid : In
-        An event (:class:`EventLayout`) pushed into the incoming FIFO.
+        An event (:class:`hdl.events.EventLayout`) pushed into the incoming FIFO.
     event_ready : Out(1)
         The incoming FIFO has room.
     level_we, level_index, level_value, n_levels_we, n_levels_value : In
@@ -105,7 +93,7 @@ class Control(wiring.Component):
     levels, n_levels : Out
         The schedule register file.
     status : Out(2)
-        0 idle, 1 running, 2 complete, 3 incomplete.
+        :data:`STATUS`: 0 idle, 1 running, 2 complete, 3 incomplete.
     rising, stuck_any : Out(1)
         Phase of the run; the last converged sweep saw stuck nodes.
     precision, level : Out
@@ -121,7 +109,6 @@ class Control(wiring.Component):
     def __init__(self, config: HarmonicConfig):
         self.config = config = _check_config(config)
         br, bc = config.blocks
-        ev = EventLayout(config)
         super().__init__({
             "bus": Out(ControlBus(config)),
             "block_row": Out(range(max(2, br))),
@@ -135,7 +122,7 @@ class Control(wiring.Component):
             "start": In(1),
             "decide": In(1),
             "robot_block": In(range(max(2, config.n_blocks))),
-            "event": In(ev),
+            "event": In(EventLayout(config)),
             "event_valid": In(1),
             "event_ready": Out(1),
             "level_we": In(1),
@@ -161,9 +148,8 @@ class Control(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         c = self.config
-        bus, node, ram = self.bus, self.bus.node, self.ram
+        bus, node = self.bus, self.bus.node
         pw, wpb = c.precision_width, c.words_per_block
-        ev_layout = EventLayout(c)
 
         # -- schedule register file ------------------------------------------------------
         levels = ValueArray(Signal(pw, init=(c.schedule[i] if i < len(c.schedule) else c.pmax),
@@ -176,7 +162,7 @@ class Control(wiring.Component):
         m.d.comb += [self.levels[i].eq(levels[i]) for i in range(MAX_LEVELS)]
         m.d.comb += self.n_levels.eq(n_levels)
 
-        # -- state registers --------------------------------------------------------------
+        # -- state of the run and counters --------------------------------------------------
         level = Signal(range(MAX_LEVELS))
         p = Signal(pw, init=c.schedule[0])
         block = Signal(range(max(2, c.n_blocks)))
@@ -184,11 +170,11 @@ class Control(wiring.Component):
         bcol = Signal(range(max(2, c.blocks[1])))
         k = Signal(range(c.pmax + 3))            # cycle in a pass
         its = Signal(range(c.iters + 1))         # iterations done in this visit
-        sweep_changed = Signal()
-        sweep_stuck = Signal()
-        sample_stuck = Signal()                  # the stuck flags of a first iteration are
-        rising = Signal(init=1)                  # latched in the decision cycle: sample next
-        tainted = Signal()
+        sweep_changed = Signal()                 # a visit's first iteration or an event
+        sweep_stuck = Signal()                   # Cvg of the sweep's first iterations
+        sample_stuck = Signal()                  # this cycle: add the nodes' stuck flags
+        rising = Signal(init=1)
+        tainted = Signal()                       # a lowering event since the last clear
         stuck_any = Signal()
         status = Signal(2)
         clearing = Signal()                      # pass kind: clear pass
@@ -216,82 +202,7 @@ class Control(wiring.Component):
             self.border_write.eq(~reading),
         ]
 
-        def goto_block(b, row, col):
-            return [block.eq(b), brow.eq(row), bcol.eq(col)]
-
-        def next_block():
-            last_col = bcol == c.blocks[1] - 1
-            return [block.eq(block + 1), bcol.eq(Mux(last_col, 0, bcol + 1)),
-                    brow.eq(Mux(last_col, brow + 1, brow))]
-
-        last_block = block == c.n_blocks - 1
-
-        # -- event FIFOs: incoming, held raising, held lowering --------------------------
-        m.submodules.incoming = incoming = fifo.SyncFIFO(width=ev_layout.size,
-                                                         depth=EVENT_FIFO_DEPTH)
-        m.submodules.held_raise = held_raise = fifo.SyncFIFO(width=ev_layout.size,
-                                                             depth=EVENT_FIFO_DEPTH)
-        m.submodules.held_lower = held_lower = fifo.SyncFIFO(width=ev_layout.size,
-                                                             depth=EVENT_FIFO_DEPTH)
-        m.d.comb += [
-            incoming.w_data.eq(self.event.as_value()),
-            incoming.w_en.eq(self.event_valid),
-            self.event_ready.eq(incoming.w_rdy),
-            held_raise.w_data.eq(incoming.r_data),
-            held_lower.w_data.eq(incoming.r_data),
-        ]
-        head = data.View(ev_layout, incoming.r_data)
-        head_raising = ~head.kind[1]
-
-        # -- the event engine (read-modify-write of one node) -----------------------------
-        ev = Signal(ev_layout)                   # event being applied
-        ev_const = Signal()
-        ev_sat = Signal()
-        word = Signal(range(wpb + 1))            # word offset of the read-modify-write
-        ret_held = Signal(2)                     # where to go after: 0 boundary, 1/2 held
-        ev_base = Signal(c.address_width)
-        m.d.comb += [ev_base.eq(ev.block * wpb), ram.cluster.eq(ev.cluster)]
-
-        def take_event(source, *, src_data):
-            """This cycle is EV0 of the event at the head of ``source``."""
-            view = data.View(ev_layout, src_data)
-            return [source.r_en.eq(1), self.ram_active.eq(1),
-                    ram.cluster.eq(view.cluster),
-                    ram.addr.eq(view.block * wpb + c.flag_address)]
-
-        def latch_event(src_data):
-            return [ev.eq(src_data), events.eq(events + 1), sweep_changed.eq(1)]
-
-        rdata_bit = ram.rdata.bit_select(ev.bit, 1)
-        # Pattern of the written bit at word offset `word` (flag word at pmax).
-        is_flag = word == c.flag_address
-        upper = word >= (c.pmax - p)             # a bit of the value at the current precision
-        kind = ev.kind
-        applies = Signal()
-        m.d.comb += applies.eq(
-            (kind == EVENT_CODES["set_goal"]) | (kind == EVENT_CODES["set_obstacle"])
-            | (kind == EVENT_CODES["clear_goal"]) & ev_const & ev_sat
-            | (kind == EVENT_CODES["clear_obstacle"]) & ev_const & ~ev_sat)
-        pattern = Signal()
-        with m.Switch(kind):
-            with m.Case(EVENT_CODES["set_goal"]):
-                m.d.comb += pattern.eq(1)
-            with m.Case(EVENT_CODES["set_obstacle"]):
-                m.d.comb += pattern.eq(is_flag)
-            with m.Case(EVENT_CODES["clear_goal"]):
-                m.d.comb += pattern.eq(~is_flag & upper)
-            with m.Case(EVENT_CODES["clear_obstacle"]):
-                m.d.comb += pattern.eq(0)
-        new_word = Signal(RAM_WIDTH)
-        m.d.comb += new_word.eq(Mux(applies,
-                                    (ram.rdata & ~(Const(1, RAM_WIDTH) << ev.bit))
-                                    | (pattern.replicate(RAM_WIDTH) & (Const(1, RAM_WIDTH) << ev.bit)),
-                                    ram.rdata))
-
-        # One pair of address counters for every RAM of the array.
-        attach_counters(m, c, bus)
-
-        counting = Signal()
+        counting = Signal()                      # this cycle counts in `cycles`
         with m.If(counting):
             m.d.sync += cycles.eq(cycles + 1)
 
@@ -301,10 +212,55 @@ class Control(wiring.Component):
         with m.If(sample_stuck):
             m.d.sync += sweep_stuck.eq(sweep_stuck | self.stuck)
 
+        # One pair of address counters for every RAM of the array.
+        attach_counters(m, c, bus)
+
+        # -- blocks in raster order ---------------------------------------------------------
+        def goto_block(b, row, col):
+            return [block.eq(b), brow.eq(row), bcol.eq(col)]
+
+        def next_block():
+            last_col = bcol == c.blocks[1] - 1
+            return [block.eq(block + 1), bcol.eq(Mux(last_col, 0, bcol + 1)),
+                    brow.eq(Mux(last_col, brow + 1, brow))]
+
         def start_sweep():
             return goto_block(0, 0, 0) + [sweep_changed.eq(0), sweep_stuck.eq(0)]
 
+        last_block = block == c.n_blocks - 1
+
+        # -- event FIFOs: incoming, held raising, held lowering ----------------------------
+        width = EventLayout(c).size
+        m.submodules.incoming_events = incoming = fifo.SyncFIFO(width=width,
+                                                                depth=EVENT_FIFO_DEPTH)
+        m.submodules.held_raising = held_raise = fifo.SyncFIFO(width=width,
+                                                               depth=EVENT_FIFO_DEPTH)
+        m.submodules.held_lowering = held_lower = fifo.SyncFIFO(width=width,
+                                                                depth=EVENT_FIFO_DEPTH)
+        m.d.comb += [
+            incoming.w_data.eq(self.event.as_value()),
+            incoming.w_en.eq(self.event_valid),
+            self.event_ready.eq(incoming.w_rdy),
+            held_raise.w_data.eq(incoming.r_data),
+            held_lower.w_data.eq(incoming.r_data),
+        ]
+        head_raising = ~data.View(EventLayout(c), incoming.r_data).kind[1]
+
+        # -- event engine: read-modify-write of one node's words ---------------------------
+        m.submodules.event_engine = engine = EventEngine(c)
+        wiring.connect(m, wiring.flipped(self.ram), engine.ram)
+        m.d.comb += [engine.precision.eq(p), self.ram_active.eq(engine.ram_active)]
+
+        def take(source):
+            """This cycle is the take cycle of the event at the head of ``source``."""
+            return [source.r_en.eq(1), engine.take.eq(1), engine.event.eq(source.r_data)]
+
+        def taken():
+            """Registers of the take cycle: count the event; the sweep has changed."""
+            return [events.eq(events + 1), sweep_changed.eq(1)]
+
         with m.FSM(name="control") as fsm:
+            # -- start: counters to zero, clear pass --------------------------------------
             with m.State("IDLE"):
                 with m.If(self.start):
                     m.next = "START"
@@ -319,13 +275,13 @@ class Control(wiring.Component):
                 m.d.sync += goto_block(0, 0, 0) + [clearing.eq(1)]
                 m.next = "E0"
 
-            # -- block entry (clear passes and iterations) ----------------------------------
+            # -- block entry (clear passes and visits) -------------------------------------
             with m.State("BOUNDARY"):
                 m.d.comb += counting.eq(1)
                 with m.If(incoming.r_rdy & rising & head_raising):
-                    m.d.comb += take_event(incoming, src_data=incoming.r_data)
-                    m.d.sync += latch_event(incoming.r_data) + [ret_held.eq(0)]
-                    m.next = "EV1"
+                    m.d.comb += take(incoming)
+                    m.d.sync += taken()
+                    m.next = "APPLY"
                 with m.Elif(incoming.r_rdy):
                     # Hold: one cycle, then look again.
                     m.d.comb += incoming.r_en.eq(1)
@@ -386,11 +342,13 @@ class Control(wiring.Component):
                             m.d.sync += next_block()
                             m.next = "BOUNDARY"
 
+            # -- level: a new precision starts a rising phase ------------------------------
             with m.State("LEVEL"):
                 m.d.comb += counting.eq(1)
                 m.d.sync += start_sweep() + [rising.eq(1)]
                 m.next = "BOUNDARY"
 
+            # -- sweep end: converged? held events, completion, next level -----------------
             with m.State("SWEEP_END"):
                 m.d.comb += counting.eq(1)
                 m.d.sync += sweeps.eq(sweeps + 1)
@@ -418,62 +376,42 @@ class Control(wiring.Component):
                         m.d.sync += status.eq(STATUS["incomplete"])
                         m.next = "DONE"
 
-            # -- held events, applied at a converged sweep -----------------------------------
-            for name, source, code in (("HELD_RAISE", held_raise, 1),
-                                       ("HELD_LOWER", held_lower, 2)):
-                with m.State(name):
-                    m.d.comb += [counting.eq(1)] + take_event(source, src_data=source.r_data)
-                    m.d.sync += latch_event(source.r_data) + [ret_held.eq(code)]
-                    if code == 2:
+            # -- events: applied at a boundary, held ones at a converged sweep -------------
+            with m.State("APPLY"):
+                m.d.comb += counting.eq(1)
+                with m.If(engine.done):
+                    m.next = "BOUNDARY"
+            for kind, source, rising_after in (("RAISE", held_raise, 1),
+                                               ("LOWER", held_lower, 0)):
+                with m.State(f"HELD_{kind}"):
+                    m.d.comb += [counting.eq(1)] + take(source)
+                    m.d.sync += taken()
+                    if not rising_after:
                         m.d.sync += tainted.eq(1)
-                    m.next = "EV1"
+                    m.next = f"APPLY_HELD_{kind}"
+                with m.State(f"APPLY_HELD_{kind}"):
+                    m.d.comb += counting.eq(1)
+                    with m.If(engine.done & source.r_rdy):
+                        m.next = f"HELD_{kind}"
+                    with m.Elif(engine.done):
+                        # All held events of this kind applied: sweep up (or down) again.
+                        m.d.sync += start_sweep() + [rising.eq(rising_after)]
+                        m.next = "BOUNDARY"
 
+            # -- done: the counters stop; an event restarts the run ------------------------
             with m.State("DONE"):
                 with m.If(incoming.r_rdy):
                     # Restart at this precision, rising or falling by the event's kind.
-                    m.d.comb += [counting.eq(1)] + take_event(incoming, src_data=incoming.r_data)
-                    m.d.sync += latch_event(incoming.r_data) + [
-                        ret_held.eq(0), rising.eq(head_raising), status.eq(STATUS["running"])]
+                    m.d.comb += [counting.eq(1)] + take(incoming)
+                    m.d.sync += taken() + [rising.eq(head_raising), status.eq(STATUS["running"])]
                     with m.If(~head_raising):
                         m.d.sync += tainted.eq(1)
-                    m.d.sync += start_sweep()
-                    m.next = "EV1"
+                    m.d.sync += start_sweep()    # after `taken()`: the new sweep starts clean
+                    m.next = "APPLY"
                 with m.Elif(self.start):
                     m.next = "START"
                 with m.Elif(self.decide):
                     m.next = "READ_E0"
-
-            # -- event engine: EV0 was the cycle that took the event --------------------------
-            with m.State("EV1"):
-                m.d.comb += [counting.eq(1), self.ram_active.eq(1),
-                             ram.addr.eq(ev_base + c.sat_address)]
-                m.d.sync += ev_const.eq(rdata_bit)
-                m.next = "EV2"
-            with m.State("EV2"):
-                m.d.comb += [counting.eq(1), self.ram_active.eq(1)]
-                m.d.sync += [ev_sat.eq(rdata_bit), word.eq(0)]
-                m.next = "EV_READ"
-            with m.State("EV_READ"):
-                m.d.comb += [counting.eq(1), self.ram_active.eq(1),
-                             ram.addr.eq(ev_base + word)]
-                m.next = "EV_WRITE"
-            with m.State("EV_WRITE"):
-                m.d.comb += [counting.eq(1), self.ram_active.eq(1),
-                             ram.addr.eq(ev_base + word), ram.wdata.eq(new_word), ram.we.eq(1)]
-                m.d.sync += word.eq(word + 1)
-                with m.If(word == c.flag_address):
-                    with m.If((ret_held == 1) & held_raise.r_rdy):
-                        m.next = "HELD_RAISE"
-                    with m.Elif((ret_held == 2) & held_lower.r_rdy):
-                        m.next = "HELD_LOWER"
-                    with m.Else():
-                        with m.If(ret_held == 1):
-                            m.d.sync += start_sweep() + [rising.eq(1)]
-                        with m.Elif(ret_held == 2):
-                            m.d.sync += start_sweep() + [rising.eq(0)]
-                        m.next = "BOUNDARY"
-                with m.Else():
-                    m.next = "EV_READ"
 
             # -- read-only pass over the robot's block (decision when stopped) ---------------
             with m.State("READ_E0"):

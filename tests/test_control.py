@@ -7,7 +7,8 @@ branch of the schedule can be driven and its cycle count checked against ``hdl/p
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.control import EVENT_CODES, STATUS, Control
+from hdl.control import STATUS, Control
+from hdl.events import EVENT_CODES
 from hdl.params import HarmonicConfig
 
 CONFIG = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(1, 2), pmax=12,
@@ -25,7 +26,7 @@ def run_control(config, *, changes, stuck, events=(), limit=20000):
         ctx.set(dut.start, 1)
         await ctx.tick()
         ctx.set(dut.start, 0)
-        visit, its, level = 0, 0, 0
+        visit, its = 0, 0
         pending = list(events)
         for _ in range(limit):
             if pending and ctx.get(dut.cycles) >= pending[0][0]:

@@ -5,7 +5,8 @@ RAM image (``hdl/params.py``, memory layout)
     cluster's RAM; block ``b`` owns the words ``block_base(b) ..``; a value at precision ``p``
     sits in the words ``value_address(p, 0 .. p-1)`` of its block, its constant flag in
     ``flag_address`` and a constant's Sat bit in ``sat_address``. :func:`block_words` and
-    :func:`block_values` convert one block; :func:`load_items`, :func:`value_addresses` and
+    :func:`block_values` convert one block, :func:`block_flags` a word of one flag per node
+    (a flag word, the stuck flags); :func:`load_items`, :func:`value_addresses` and
     :func:`unpack_values` do the whole environment through the host bus's RAM window.
 
 Host registers (``hdl/host.py``, register map)
@@ -20,13 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hdl.control import EVENT_CODES, STATUS
+from hdl.control import STATUS
+from hdl.events import EVENT_CODES
 from hdl.host import ram_address
 from hdl.params import POSITION_FRACTION, HarmonicConfig
 
-__all__ = ["node_bit", "block_words", "block_values", "load_items", "value_addresses",
-           "unpack_values", "event_word", "position_word", "cell_centre", "Status", "Decision",
-           "STATE_NAMES"]
+__all__ = ["node_bit", "block_words", "block_values", "block_flags", "load_items",
+           "value_addresses", "unpack_values", "event_word", "position_word", "cell_centre",
+           "Status", "Decision", "STATE_NAMES"]
 
 #: STATUS[1:0] codes by name, and back.
 STATE_NAMES = {code: name for name, code in STATUS.items()}
@@ -84,6 +86,16 @@ def block_values(config: HarmonicConfig, read_word, precision: int) -> np.ndarra
     return _assemble(config, words)
 
 
+def block_flags(config: HarmonicConfig, word_of) -> np.ndarray:
+    """One flag per node of one block (bool array, ``config.array``) from ``word_of(cluster)
+    -> word``, a word holding one bit per node (a flag word, the host port's stuck flags)."""
+    flags = np.zeros(config.array, dtype=bool)
+    words = {k: word_of(k) for k in range(config.n_clusters)}
+    for k, bit, y, x in _cluster_cells(config):
+        flags[y, x] = bool((words[k] >> bit) & 1)
+    return flags
+
+
 def _assemble(config: HarmonicConfig, words_of_cluster) -> np.ndarray:
     """Block values from ``{cluster: [value word of bit 0, bit 1, ...]}``."""
     v = np.zeros(config.array, dtype=object)
@@ -135,10 +147,7 @@ def unpack_values(config: HarmonicConfig, words_by_cluster, env_shape):
         rs, cs = _block_slices(config, b)
         words = {k: words_by_cluster[(b, k)] for k in range(config.n_clusters)}
         values[rs, cs] = _assemble(config, {k: w[:-1] for k, w in words.items()})
-        flag = np.zeros(config.array, dtype=bool)
-        for k, bit, y, x in _cluster_cells(config):
-            flag[y, x] = bool((words[k][-1] >> bit) & 1)
-        flags[rs, cs] = flag
+        flags[rs, cs] = block_flags(config, lambda k: words[k][-1])
     return values, flags
 
 

@@ -80,7 +80,7 @@ class HostSession:
         await self.write(REGISTERS["CONTROL"], 1)
 
     async def event(self, kind: str, x: int, y: int) -> None:
-        """Send a goal/obstacle event (``kind`` as :data:`hdl.control.EVENT_CODES`)."""
+        """Send a goal/obstacle event (``kind`` as :data:`hdl.events.EVENT_CODES`)."""
         await self.write(REGISTERS["EVENT"], event_word(kind, x, y))
 
     async def status(self) -> Status:
