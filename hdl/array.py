@@ -1,28 +1,16 @@
-"""A one-block array of clusters and its block controller.
-
-Two units, kept apart so that the next steps (border nodes, several blocks, increasing
-precision, events) change one of them at a time:
+"""The array of clusters, and the one-block array unit.
 
 - :class:`ArrayDatapath`: the grid of :class:`~hdl.cluster.Cluster` (``config.cluster_grid``),
-  their edge links (outside the array nothing drives the edge inputs: 0 = obstacle), the
-  Early and Cvg OR gates and the host word access (one cluster at a time).
-- :class:`BlockController`: the sequencer of one block: enter the block, up to ``I``
-  iterations with early stop, sweeps until a visit's first iteration is stable; status
-  and the counters.
-- :class:`Array` joins them and is the unit ``gen.verilog.write_unit(..., "array")`` writes.
+  their edge links (the array's outer edges take the border nodes' bits), the Early and Cvg
+  OR gates and the host word access (one cluster at a time). The whole design
+  (:class:`hdl.top.HarmonicTop`) surrounds it with the border nodes and the control.
+- :class:`Array`: one block, the datapath driven by the whole design's
+  :class:`~hdl.control.Control`; the unit ``hdl.emit.build_unit(config, "array")`` builds,
+  which the array's tests run against the golden model.
 
-Cycle accounting (``docs/architecture.md``; the constants live in :mod:`hdl.params`)
----------------------------------------------------------------------------------
-A visit is ``E0 E1 E2`` (``BLOCK_ENTER_CYCLES`` = 3: Sat word, flag word, first read
-address) then its iterations of ``p + 2`` cycles each. The cycle after an iteration is the
-*decision* cycle: the nodes' changed flags are complete there, and the controller either goes
-on (the cycle is cycle 0 of the next iteration, which was started speculatively: its first
-write is two cycles later) or stops. When it stops, that cycle is the sweep's end
-(``SWEEP_END_CYCLES`` = 1, one block = one visit per sweep). So a sweep costs
-``SWEEP_END + BLOCK_ENTER + iterations * (p + 2)`` cycles, as the golden model counts. With
-several blocks, the decision cycle of a visit that is not the last of its sweep becomes the
-next visit's ``E0`` (``ctrl.enter`` may be high together with the speculative cycle 0, the
-clusters support it), which keeps ``BLOCK_ENTER`` per visit.
+The cycles a run spends are the control's, counted by the cycle model of ``hdl/params.py``
+(``docs/architecture.md``): clear pass, level, then per sweep the visit of the one block
+(``visit_cycles``) and the sweep end.
 """
 
 from __future__ import annotations
@@ -33,14 +21,11 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.cluster import Cluster, ClusterInstance
-from hdl.counters import attach_counters
+from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
-from hdl.params import MIN_PRECISION, HarmonicConfig
+from hdl.params import HarmonicConfig
 
-__all__ = ["ArrayDatapath", "BlockController", "Array", "COUNTER_WIDTH"]
-
-#: Width of the status counters (cycles, iterations, sweeps).
-COUNTER_WIDTH = 32
+__all__ = ["ArrayDatapath", "Array"]
 
 
 def _check_config(config) -> HarmonicConfig:
@@ -56,6 +41,9 @@ class ArrayDatapath(wiring.Component):
     ----------
     config : HarmonicConfig
         ``config.cluster_grid`` clusters of ``config.cluster`` nodes.
+    cluster_module : str, optional
+        Instantiate this Verilog module for every cluster instead of elaborating them
+        (:class:`hdl.cluster.ClusterInstance`).
 
     Members
     -------
@@ -63,7 +51,7 @@ class ArrayDatapath(wiring.Component):
         Broadcast to every cluster.
     host : In(ArrayHostLink)
         Word access to the RAM of cluster ``host.cluster``; ``host.we`` must only be high
-        while the controller is idle (:class:`Array` gates it).
+        while the control is stopped (:class:`Array` and the top gate it).
     changed : Out(1)
         OR of all changed flags (the paper's Early).
     stuck : Out(1)
@@ -82,6 +70,8 @@ class ArrayDatapath(wiring.Component):
 
     def __init__(self, config: HarmonicConfig, *, cluster_module: str | None = None):
         self.config = config = _check_config(config)
+        if cluster_module is not None and not isinstance(cluster_module, str):
+            raise TypeError(f"cluster_module must be a module name (str), not {cluster_module!r}")
         #: Verilog module to instantiate for every cluster (see ClusterInstance), or None.
         self.cluster_module = cluster_module
         R, C = config.array
@@ -167,216 +157,106 @@ class ArrayDatapath(wiring.Component):
         return m
 
 
-class BlockController(wiring.Component):
-    """Sequencer of one block: entry, iterations with early stop, sweeps, counters.
-
-    Parameters
-    ----------
-    config : HarmonicConfig
-        ``config.iters`` is ``I``; ``config.pmax`` bounds the precision.
-
-    Members
-    -------
-    ctrl : Out(ControlBus)
-        Block base (block 0), precision and phase strobes to the datapath.
-    start : In(1)
-        Start a run (when idle) at precision ``precision``.
-    precision : In(precision_width)
-        Precision of the run, sampled with ``start``
-        (``MIN_PRECISION <= p <= pmax``; other values give an undefined result).
-    changed_any : In(1)
-        OR of the nodes' changed flags (valid in the decision cycle).
-    busy : Out(1)
-        A run is in progress.
-    done : Out(1)
-        High from the end of a run until the next ``start``.
-    changed : Out(1)
-        The last iteration changed the block.
-    iter_end : Out(1)
-        High in the decision cycle after every iteration (the RAM holds that iteration's
-        values, the nodes latch their stuck flags).
-    iterations, sweeps, cycles : Out(32)
-        Iterations done (the stable ones included), sweeps done, clock cycles spent, since
-        the last ``start``.
-    """
-
-    def __init__(self, config: HarmonicConfig):
-        self.config = config = _check_config(config)
-        super().__init__({
-            "ctrl": Out(ControlBus(config)),
-            "start": In(1),
-            "precision": In(config.precision_width),
-            "changed_any": In(1),
-            "busy": Out(1),
-            "done": Out(1),
-            "changed": Out(1),
-            "iter_end": Out(1),
-            "iterations": Out(COUNTER_WIDTH),
-            "sweeps": Out(COUNTER_WIDTH),
-            "cycles": Out(COUNTER_WIDTH),
-        })
-
-    def elaborate(self, platform):
-        m = Module()
-        config = self.config
-        ctrl, node = self.ctrl, self.ctrl.node
-
-        p = Signal(config.precision_width, init=MIN_PRECISION)
-        k = Signal(range(config.pmax + 2))          # cycle in the iteration, 0 .. p+1
-        its = Signal(range(config.iters + 1))       # iterations done in this visit
-        visit_changed = Signal()                    # the visit's first iteration changed
-        block = Signal(range(config.n_blocks))      # always 0 here; several blocks later
-        done = Signal()
-        changed = Signal()
-        iterations = Signal(COUNTER_WIDTH)
-        sweeps = Signal(COUNTER_WIDTH)
-        cycles = Signal(COUNTER_WIDTH)
-
-        attach_counters(m, config, ctrl)
-        m.d.comb += [
-            ctrl.base.eq(block * config.words_per_block),
-            ctrl.precision.eq(p),
-            self.done.eq(done),
-            self.changed.eq(changed),
-            self.iterations.eq(iterations),
-            self.sweeps.eq(sweeps),
-            self.cycles.eq(cycles),
-        ]
-
-        with m.FSM(name="block_fsm") as fsm:
-            with m.State("IDLE"):
-                with m.If(self.start):
-                    m.d.sync += [
-                        p.eq(self.precision),
-                        done.eq(0),
-                        changed.eq(0),
-                        iterations.eq(0),
-                        sweeps.eq(0),
-                        cycles.eq(0),
-                    ]
-                    m.next = "E0"
-
-            # -- block entry: Sat word, flag word, first read address ---------------------
-            with m.State("E0"):
-                m.d.comb += ctrl.enter.eq(1)
-                m.d.sync += [its.eq(0), k.eq(0)]
-                m.next = "E1"
-            with m.State("E1"):
-                m.d.comb += node.load_sat.eq(1)
-                m.next = "E2"
-            with m.State("E2"):
-                m.d.comb += [node.load_flag.eq(1), ctrl.restart.eq(1)]
-                m.next = "ITER"
-
-            # -- iterations: cycle k of p + 2 -----------------------------------------------
-            with m.State("ITER"):
-                decide = (k == 0) & (its != 0)
-                m.d.comb += [
-                    node.bit.eq(k < p),
-                    node.first.eq(k == 0),
-                    node.write.eq(k >= 2),
-                    ctrl.restart.eq(k == p + 1),
-                    node.latch.eq(decide),
-                    self.iter_end.eq(decide),
-                ]
-                with m.If(k == p + 1):
-                    m.d.sync += [k.eq(0), its.eq(its + 1), iterations.eq(iterations + 1)]
-                with m.Else():
-                    m.d.sync += k.eq(k + 1)
-                with m.If(decide):
-                    first_changed = Signal()
-                    m.d.comb += first_changed.eq(
-                        (its == 1) & self.changed_any | (its != 1) & visit_changed)
-                    m.d.sync += changed.eq(self.changed_any)
-                    with m.If(its == 1):
-                        m.d.sync += visit_changed.eq(self.changed_any)
-                    with m.If(~self.changed_any | (its == config.iters)):
-                        # Stop: this cycle is the end of the sweep (one block per sweep).
-                        m.d.sync += sweeps.eq(sweeps + 1)
-                        with m.If(first_changed):
-                            m.next = "E0"
-                        with m.Else():
-                            m.d.sync += done.eq(1)
-                            m.next = "IDLE"
-
-        busy = ~fsm.ongoing("IDLE")
-        m.d.comb += self.busy.eq(busy)
-        with m.If(busy):
-            m.d.sync += cycles.eq(cycles + 1)
-        return m
 
 
 class Array(wiring.Component):
-    """One-block array: :class:`ArrayDatapath` driven by :class:`BlockController`.
+    """One-block array: :class:`ArrayDatapath` driven by :class:`~hdl.control.Control`.
+
+    The control is the whole design's, so the array's tests see the schedule the whole design
+    runs (clear pass, levels ``config.schedule``, sweeps, early stop, completion) on one block.
+    What a single block does not need is left out:
+
+    - no border nodes: with one block every border slot belongs to a block that does not
+      exist, so the border RAMs would only ever read 0 (outside the environment is obstacle);
+      the datapath's undriven edge inputs read the same 0 with no RAM and no logic;
+    - no events and no decisions: the control's event input and ``decide`` are tied off
+      (the event engine is tested on its own and in the whole design).
 
     Parameters
     ----------
     config : HarmonicConfig
-        Array and cluster shapes, ``pmax``, ``iters``.
+        Array and cluster shapes, ``pmax``, ``schedule``, ``iters``; ``blocks`` must be
+        ``(1, 1)``.
 
     Members
     -------
     start : In(1)
-        Start a run at precision ``precision`` (ignored while busy).
-    precision : In(precision_width)
-        Run-time precision, ``MIN_PRECISION <= p <= pmax``.
-    busy, done : Out(1)
-        Run in progress; run finished (until the next ``start``).
-    changed : Out(1)
-        The last iteration changed the block.
-    stuck_any : Out(1)
-        Some node was stuck in the last iteration (the paper's Cvg; final after the run).
+        Start a run from the map in the RAMs (flag and Sat words; the clear pass writes the
+        value words); ignored while running.
+    status : Out(2)
+        :data:`hdl.control.STATUS` of the run.
+    done : Out(1)
+        The run has ended (complete or incomplete), until the next ``start``.
     iter_end : Out(1)
         Registered: high in the cycle after each iteration's decision cycle. The RAM still
         holds that iteration's result (the next iteration writes from its cycle 2 on) and
-        ``changed``, ``stuck_any`` and the stuck flags describe it.
-    iterations, sweeps, cycles : Out(32)
-        Counters of the last run.
+        ``changed``, ``stuck_any`` and the nodes' stuck flags describe it.
+    changed : Out(1)
+        Registered in every decision cycle: the last iteration changed the block.
+    stuck_any : Out(1)
+        Some node was stuck in the last iteration (the paper's Cvg; final after the run).
+    precision : Out(precision_width)
+        Precision of the current level.
+    cycles, block_iterations, sweeps : Out
+        The control's counters (:data:`hdl.control.COUNTER_WIDTHS`).
     host : In(ArrayHostLink)
-        Word access to the cluster RAMs (writes ignored while busy) and the stuck flags.
+        Word access to the cluster RAMs (writes ignored while running) and the stuck flags.
     """
 
     def __init__(self, config: HarmonicConfig):
         self.config = config = _check_config(config)
+        if config.blocks != (1, 1):
+            raise ValueError(f"the one-block array needs blocks (1, 1), not "
+                             f"{config.blocks[0]}x{config.blocks[1]}")
         super().__init__({
             "start": In(1),
-            "precision": In(config.precision_width),
-            "busy": Out(1),
+            "status": Out(2),
             "done": Out(1),
+            "iter_end": Out(1),
             "changed": Out(1),
             "stuck_any": Out(1),
-            "iter_end": Out(1),
-            "iterations": Out(COUNTER_WIDTH),
-            "sweeps": Out(COUNTER_WIDTH),
-            "cycles": Out(COUNTER_WIDTH),
+            "precision": Out(config.precision_width),
+            "cycles": Out(COUNTER_WIDTHS["cycles"]),
+            "block_iterations": Out(COUNTER_WIDTHS["block_iterations"]),
+            "sweeps": Out(COUNTER_WIDTHS["sweeps"]),
             "host": In(ArrayHostLink(config)),
         })
         self.datapath = ArrayDatapath(config)
-        self.controller = BlockController(config)
+        self.control = Control(config)
 
     def elaborate(self, platform):
         m = Module()
         m.submodules.datapath = dp = self.datapath
-        m.submodules.controller = ctl = self.controller
-        wiring.connect(m, ctl.ctrl, dp.ctrl)
+        m.submodules.control = ctl = self.control
+        wiring.connect(m, ctl.bus, dp.ctrl)
         host = self.host
-        # Registered, so that it never glitches (benches wait for its rising edge).
-        m.d.sync += self.iter_end.eq(ctl.iter_end)
         m.d.comb += [
+            ctl.changed.eq(dp.changed),
+            ctl.stuck.eq(dp.stuck),
             ctl.start.eq(self.start),
-            ctl.precision.eq(self.precision),
-            ctl.changed_any.eq(dp.changed),
-            self.busy.eq(ctl.busy),
-            self.done.eq(ctl.done),
-            self.changed.eq(ctl.changed),
+            self.status.eq(ctl.status),
+            self.done.eq((ctl.status == STATUS["complete"])
+                         | (ctl.status == STATUS["incomplete"])),
             self.stuck_any.eq(dp.stuck),
-            self.iterations.eq(ctl.iterations),
-            self.sweeps.eq(ctl.sweeps),
+            self.precision.eq(ctl.precision),
             self.cycles.eq(ctl.cycles),
+            self.block_iterations.eq(ctl.block_iterations),
+            self.sweeps.eq(ctl.sweeps),
+        ]
+
+        # The decision cycle is the nodes' latch strobe. Both outputs are registered: the
+        # changed flags restart in that very cycle, and benches wait for iter_end's rising
+        # edge, which must not glitch.
+        with m.If(ctl.bus.node.latch):
+            m.d.sync += self.changed.eq(dp.changed)
+        m.d.sync += self.iter_end.eq(ctl.bus.node.latch)
+
+        # -- host word access, while the control is stopped ----------------------------------
+        m.d.comb += [
             dp.host.cluster.eq(host.cluster),
             dp.host.addr.eq(host.addr),
             dp.host.wdata.eq(host.wdata),
-            dp.host.we.eq(host.we & ~ctl.busy),
+            dp.host.we.eq(host.we & ctl.stopped),
             host.rdata.eq(dp.host.rdata),
             host.stuck.eq(dp.host.stuck),
         ]

@@ -1,25 +1,30 @@
-"""One-block array (2x2 clusters = 6x12 nodes) against the golden model, every iteration.
+"""One-block array (2x2 clusters = 6x12 nodes) under the whole design's control, against the
+golden model, every iteration.
 
 Pattern: ``rtl_run(config, case)`` and ``golden_run(config, case)`` return the same record
-(values after every iteration, changed flag and stuck map of every iteration, counters); the
-test is one ``assert`` per field with ``np.array_equal``.
+(values after every iteration, changed flag and stuck map of every iteration, the final state
+and the counters); the test is one ``assert`` per field with ``np.array_equal``. The expected
+counters are the golden model's (:class:`sim.golden.GoldenModel` on one block and one level:
+clear pass, level, sweeps), the iterations those of :func:`sim.golden.block_run`.
 """
 
 import numpy as np
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.array import Array, ArrayDatapath, BlockController
+from hdl.array import Array, ArrayDatapath
 from hdl.params import HarmonicConfig
+from sim.golden import GoldenModel, Problem, block_run
+from sim.hardware.codec import STATE_NAMES, block_flags, block_values, block_words, node_bit
 from sim.maps import generators
-from sim.golden import block_iteration
 
 ARRAY = (6, 12)
 
 
-def config_for(pmax=128, iters=6):
+def config_for(p, pmax=128, iters=6):
+    """One block, one level at precision ``p``."""
     return HarmonicConfig(array=ARRAY, cluster=(3, 6), blocks=(1, 1), pmax=pmax,
-                          schedule=(pmax,), iters=iters)
+                          schedule=(p,), iters=iters)
 
 
 # -- maps (6x12 windows) ----------------------------------------------------------------------
@@ -65,153 +70,91 @@ def const_sat(free, goals):
     return ~free | sat, sat
 
 
-def initial_values(const, sat, p):
-    v = np.zeros(const.shape, dtype=object)
-    v[sat] = (1 << p) - 1
-    return v
-
-
-# -- RAM image of a block ---------------------------------------------------------------------
-def ram_words(config, values, const, p, block=0):
-    """``{cluster index: {address: word}}`` that loads ``values`` (p bits) and the flags."""
-    cr, cc = config.cluster
-    gr, gc = config.cluster_grid
-    base = config.block_base(block)
-    out = {}
-    for i in range(gr):
-        for j in range(gc):
-            words = {}
-            for k in range(p):
-                w = 0
-                for r in range(cr):
-                    for c in range(cc):
-                        w |= ((int(values[i * cr + r, j * cc + c]) >> k) & 1) << (r * cc + c)
-                words[base + config.value_address(p, k)] = w
-            w = 0
-            for r in range(cr):
-                for c in range(cc):
-                    w |= int(const[i * cr + r, j * cc + c]) << (r * cc + c)
-            words[base + config.flag_address] = w
-            out[i * gc + j] = words
-    return out
-
-
-def values_from_words(config, read, p, block=0):
-    """Block values (object array) from ``read(cluster_index, address) -> word``."""
-    cr, cc = config.cluster
-    gr, gc = config.cluster_grid
-    base = config.block_base(block)
-    v = np.zeros(config.array, dtype=object)
-    for i in range(gr):
-        for j in range(gc):
-            words = [read(i * gc + j, base + config.value_address(p, k)) for k in range(p)]
-            for r in range(cr):
-                for c in range(cc):
-                    b = r * cc + c
-                    v[i * cr + r, j * cc + c] = sum(((w >> b) & 1) << k
-                                                    for k, w in enumerate(words))
-    return v
-
-
 # -- golden and RTL runs ----------------------------------------------------------------------
-def golden_run(config, case, p):
-    """What the controller must do: visits of up to I iterations until a stable first one."""
+def golden_run(config, case):
+    """What the array must do: the iterations of :func:`block_run`, the model's counters."""
     free, goals = case
     const, sat = const_sat(free, goals)
-    v = initial_values(const, sat, p)
-    values, changed, stuck = [], [], []
-    sweeps = 0
-    while True:
-        sweeps += 1
-        first = None
-        for it in range(config.iters):
-            v, ch, st = block_iteration(v, const, sat, p)
-            values.append(v)
-            changed.append(ch)
-            stuck.append(st)
-            first = ch if first is None else first
-            if not ch:
-                break
-        if not first:
-            break
-    n = len(values)
-    cycles = (sweeps * (config.SWEEP_END_CYCLES + config.BLOCK_ENTER_CYCLES)
-              + n * config.iteration_cycles(p))
-    return {"values": np.array(values), "changed": np.array(changed),
-            "stuck": np.array(stuck), "iterations": n, "sweeps": sweeps, "cycles": cycles}
+    its = block_run(const, sat, config.schedule[0], config.iters)
+    # The case's free cells stay free even where no goal reaches them (no `prepare`): they
+    # keep stuck nodes, and so the incomplete ending, under test.
+    problem = Problem(const, sat, const.shape, np.zeros_like(const), list(goals))
+    r = GoldenModel(config, problem).run()
+    values = np.array([v for v, _, _ in its])
+    assert np.array_equal(values[-1], r.ints())
+    return {"values": values, "changed": np.array([ch for _, ch, _ in its]),
+            "stuck": np.array([st for _, _, st in its]), "status": r.status,
+            "block_iterations": r.block_iterations, "sweeps": r.sweeps, "cycles": r.cycles}
 
 
-def _stuck_map(config, node_stuck):
-    cr, cc = config.cluster
-    out = np.zeros(config.array, dtype=bool)
-    for i, row in enumerate(node_stuck):
-        for j, cl in enumerate(row):
-            for r in range(cr):
-                for c in range(cc):
-                    out[i * cr + r, j * cc + c] = cl[r][c]
-    return out
+async def load_and_start(ctx, dut, config, const, sat):
+    """Write the map's flag and Sat words through the host port (the clear pass writes the
+    value words, as in the whole design), then start the run."""
+    base = config.block_base(0)
+    for k, words in block_words(config, None, const, 0, sat=sat).items():
+        for offset, word in words.items():
+            ctx.set(dut.host.cluster, k)
+            ctx.set(dut.host.addr, base + offset)
+            ctx.set(dut.host.wdata, word)
+            ctx.set(dut.host.we, 1)
+            await ctx.tick()
+    ctx.set(dut.host.we, 0)
+    ctx.set(dut.start, 1)
+    await ctx.tick()
+    ctx.set(dut.start, 0)
 
 
-def rtl_run(config, case, p, *, max_cycles=2_000_000):
+def rtl_run(config, case, *, max_cycles=2_000_000):
     """Amaranth simulation of :class:`Array` on ``case``; record of every iteration."""
     free, goals = case
     const, sat = const_sat(free, goals)
+    p = config.schedule[0]
+    base = config.block_base(0)
     dut = Array(config)
-    clusters = dut.datapath.clusters
-    flat = [cl for row in clusters for cl in row]
+    flat = [cl for row in dut.datapath.clusters for cl in row]
+    decision = dut.control.bus.node.latch
     rec = {"values": [], "changed": [], "stuck": []}
 
     async def bench(ctx):
-        for idx, words in ram_words(config, initial_values(const, sat, p), const, p).items():
-            for addr, word in words.items():
-                ctx.set(dut.host.cluster, idx)
-                ctx.set(dut.host.addr, addr)
-                ctx.set(dut.host.wdata, word)
-                ctx.set(dut.host.we, 1)
-                await ctx.tick()
-        ctx.set(dut.host.we, 0)
-        ctx.set(dut.precision, p)
-        ctx.set(dut.start, 1)
-        await ctx.tick()
-        ctx.set(dut.start, 0)
+        def node_flags(k):
+            """The latched stuck flags of cluster ``k``'s nodes, as a word."""
+            return sum(ctx.get(n.stuck) << node_bit(config, r, c)
+                       for r, row in enumerate(flat[k].nodes) for c, n in enumerate(row))
+
+        await load_and_start(ctx, dut, config, const, sat)
         while True:
             # ``until`` samples at the clock edge: this returns in the cycle *after* the
             # decision cycle, where the RAM still holds the iteration's result (the next
-            # iteration writes from its cycle 2 on) and the flags have been latched.
-            await ctx.tick().until(dut.controller.iter_end)
-            rec["values"].append(values_from_words(
-                config, lambda i, a: ctx.get(flat[i].memory.data[a]), p))
-            rec["changed"].append(bool(ctx.get(dut.changed)))
-            rec["stuck"].append(_stuck_map(config, [[[[ctx.get(n.stuck) for n in nr]
-                                                      for nr in cl.nodes] for cl in row]
-                                                    for row in clusters]))
+            # iteration writes from its cycle 2 on) and the flags have been latched; or in
+            # the cycle after the run ended.
+            await ctx.tick().until(decision | dut.done)
             if ctx.get(dut.done):
                 break
-        rec["iterations"] = ctx.get(dut.iterations)
+            assert ctx.get(dut.cycles) < max_cycles
+            rec["values"].append(block_values(
+                config, lambda k, a: ctx.get(flat[k].memory.data[base + a]), p))
+            rec["changed"].append(bool(ctx.get(dut.changed)))
+            rec["stuck"].append(block_flags(config, node_flags))
+        rec["status"] = STATE_NAMES[ctx.get(dut.status)]
+        rec["block_iterations"] = ctx.get(dut.block_iterations)
         rec["sweeps"] = ctx.get(dut.sweeps)
         rec["cycles"] = ctx.get(dut.cycles)
         rec["stuck_any"] = bool(ctx.get(dut.stuck_any))
         # Host read-back of the final values and stuck flags through the ports.
         final = {}
-        for idx in range(len(flat)):
-            for k in range(p):
-                addr = config.value_address(p, k)
-                ctx.set(dut.host.cluster, idx)
+        for k in range(len(flat)):
+            for n in range(p):
+                addr = base + config.value_address(p, n)
+                ctx.set(dut.host.cluster, k)
                 ctx.set(dut.host.addr, addr)
                 await ctx.tick()
-                final[idx, addr] = ctx.get(dut.host.rdata)
-        rec["readback"] = values_from_words(config, lambda i, a: final[i, a], p)
-        gc = config.cluster_grid[1]
-        cr, cc = config.cluster
-        host_stuck = np.zeros(config.array, dtype=bool)
-        for idx in range(len(flat)):
-            ctx.set(dut.host.cluster, idx)
-            word = ctx.get(dut.host.stuck)
-            i, j = divmod(idx, gc)
-            for r in range(cr):
-                for c in range(cc):
-                    host_stuck[i * cr + r, j * cc + c] = (word >> (r * cc + c)) & 1
-        rec["host_stuck"] = host_stuck
+                final[k, addr] = ctx.get(dut.host.rdata)
+        rec["readback"] = block_values(config, lambda k, a: final[k, base + a], p)
+        host_stuck = {}
+        for k in range(len(flat)):
+            ctx.set(dut.host.cluster, k)
+            host_stuck[k] = ctx.get(dut.host.stuck)
+        rec["host_stuck"] = block_flags(config, host_stuck.__getitem__)
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)
@@ -228,10 +171,10 @@ FAST = [("room", 8), ("maze", 8), ("random", 16), ("corner", 12), ("edge", 8), (
 SLOW = [("room", 32), ("random", 128), ("edge", 128), ("corner", 64)]
 
 
-def _check(config, name, p):
+def _check(config, name):
     case = make_case(name)
-    ref = golden_run(config, case, p)
-    rtl = rtl_run(config, case, p)
+    ref = golden_run(config, case)
+    rtl = rtl_run(config, case)
     assert rtl["values"].shape == ref["values"].shape
     assert np.array_equal(rtl["values"], ref["values"])
     assert np.array_equal(rtl["changed"], ref["changed"])
@@ -239,53 +182,43 @@ def _check(config, name, p):
     assert np.array_equal(rtl["readback"], ref["values"][-1])
     assert np.array_equal(rtl["host_stuck"], ref["stuck"][-1])
     assert rtl["stuck_any"] == bool(ref["stuck"][-1].any())
-    assert (rtl["iterations"], rtl["sweeps"], rtl["cycles"]) == \
-        (ref["iterations"], ref["sweeps"], ref["cycles"])
+    assert rtl["status"] == ref["status"]
+    assert (rtl["block_iterations"], rtl["sweeps"], rtl["cycles"]) == \
+        (ref["block_iterations"], ref["sweeps"], ref["cycles"])
 
 
 @pytest.mark.parametrize("name,p", FAST, ids=[f"{n}-p{p}" for n, p in FAST])
 def test_array_matches_golden(name, p):
-    _check(config_for(128), name, p)
+    _check(config_for(p), name)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name,p", SLOW, ids=[f"{n}-p{p}" for n, p in SLOW])
 def test_array_matches_golden_slow(name, p):
-    _check(config_for(128), name, p)
+    _check(config_for(p), name)
 
 
 def test_array_iters_1_and_other_pmax():
     """I = 1 (every visit is one iteration) and pmax 63 (block base arithmetic)."""
-    _check(config_for(63, iters=1), "random", 12)
+    _check(config_for(12, pmax=63, iters=1), "random")
 
 
 def test_cycles_per_iteration_and_entry():
-    """Measured: p + 2 cycles per iteration, BLOCK_ENTER_CYCLES + SWEEP_END per sweep."""
-    config = config_for(128)
+    """Measured: p + 2 cycles per iteration; between sweeps the visit's decision cycle, the
+    sweep end and the block entry; before the first iteration the clear pass and the level."""
     p = 9
-    case = make_case("maze")
+    config = config_for(p)
+    const, sat = const_sat(*make_case("maze"))
     dut = Array(config)
+    decision = dut.control.bus.node.latch
     ends = []
 
     async def bench(ctx):
-        free, goals = case
-        const, sat = const_sat(free, goals)
-        for idx, words in ram_words(config, initial_values(const, sat, p), const, p).items():
-            for addr, word in words.items():
-                ctx.set(dut.host.cluster, idx)
-                ctx.set(dut.host.addr, addr)
-                ctx.set(dut.host.wdata, word)
-                ctx.set(dut.host.we, 1)
-                await ctx.tick()
-        ctx.set(dut.host.we, 0)
-        ctx.set(dut.precision, p)
-        ctx.set(dut.start, 1)
-        await ctx.tick()
-        ctx.set(dut.start, 0)
-        t = 0
+        await load_and_start(ctx, dut, config, const, sat)
+        t = 0                                    # t = 0: START, the run's uncounted cycle
         while not ctx.get(dut.done):
-            if ctx.get(dut.controller.iter_end):
-                ends.append((t, ctx.get(dut.controller.sweeps)))
+            if ctx.get(decision):
+                ends.append((t, ctx.get(dut.sweeps), ctx.get(dut.cycles)))
             await ctx.tick()
             t += 1
 
@@ -295,11 +228,14 @@ def test_cycles_per_iteration_and_entry():
     sim.run()
     gaps = {b[0] - a[0] for a, b in zip(ends, ends[1:]) if a[1] == b[1]}
     assert gaps == {p + 2}
-    # Between sweeps: the sweep-end (decision) cycle, the block entry, one iteration.
     sweep_gaps = {b[0] - a[0] for a, b in zip(ends, ends[1:]) if a[1] != b[1]}
-    assert sweep_gaps == {config.SWEEP_END_CYCLES + config.BLOCK_ENTER_CYCLES + p + 2}
-    # First iteration ends BLOCK_ENTER + p + 2 cycles after the start (t counts from E0).
-    assert ends[0][0] == config.BLOCK_ENTER_CYCLES + p + 2
+    assert len(sweep_gaps) == 1 and len({e[1] for e in ends}) > 1
+    assert sweep_gaps == {config.BLOCK_DECIDE_CYCLES + config.SWEEP_END_CYCLES
+                          + config.BLOCK_ENTER_CYCLES + p + 2}
+    # The first decision: after the clear pass, the level cycle, the entry, one iteration;
+    # measured from START, and as the cycle counter reads it.
+    first = (config.clear_cycles() + config.LEVEL_CYCLES + config.BLOCK_ENTER_CYCLES + p + 2)
+    assert (ends[0][0], ends[0][2]) == (1 + first, first)
 
 
 def test_constructor_checks():
@@ -307,5 +243,7 @@ def test_constructor_checks():
         Array(42)
     with pytest.raises(TypeError, match="HarmonicConfig, not 'x'"):
         ArrayDatapath("x")
-    with pytest.raises(TypeError, match="HarmonicConfig, not None"):
-        BlockController(None)
+    with pytest.raises(TypeError, match="module name .str., not 3"):
+        ArrayDatapath(config_for(8), cluster_module=3)
+    with pytest.raises(ValueError, match=r"blocks \(1, 1\), not 2x2"):
+        Array(HarmonicConfig(array=ARRAY, cluster=(3, 6), blocks=(2, 2), pmax=63))

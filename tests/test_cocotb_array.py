@@ -9,7 +9,6 @@ import os
 import shutil
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from sim.hardware.runner import ICARUS_ARGS
@@ -44,7 +43,7 @@ def run_bench(tmp_path, name, p, *, pmax=128, iters=6, per_iteration=True):
     from cocotb_tools.check_results import get_results
 
     config = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(1, 1), pmax=pmax,
-                            schedule=(pmax,), iters=iters)
+                            schedule=(p,), iters=iters)
     build = tmp_path / f"{name}_p{p}_pmax{pmax}_i{iters}"
     build.mkdir(parents=True, exist_ok=True)
     src = write_unit(config, "array", build)
@@ -52,8 +51,8 @@ def run_bench(tmp_path, name, p, *, pmax=128, iters=6, per_iteration=True):
     params = build / "bench.json"
     params.write_text(json.dumps({
         "config": {"array": list(config.array), "cluster": list(config.cluster),
-                   "pmax": pmax, "iters": iters},
-        "precision": p, "free": free.astype(int).tolist(), "goals": [list(g) for g in goals],
+                   "pmax": pmax, "schedule": list(config.schedule), "iters": iters},
+        "free": free.astype(int).tolist(), "goals": [list(g) for g in goals],
         "per_iteration": per_iteration,
     }))
     waves = os.environ.get("WAVES") == "1"

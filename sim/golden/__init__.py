@@ -11,8 +11,9 @@ The names most callers need are importable from this package directly.
 
 from sim.golden.model import (EVENT_KINDS, RAISING, Event, GoldenModel, Problem, Result,
                               prepare)
-from sim.golden.update import (block_iteration, const_value, jacobi, padded, stuck, stuck_mask,
-                               update)
+from sim.golden.update import (block_iteration, block_run, const_value, jacobi, padded, stuck,
+                               stuck_mask, update)
 
 __all__ = ["Event", "EVENT_KINDS", "RAISING", "Problem", "prepare", "GoldenModel", "Result",
-           "block_iteration", "const_value", "jacobi", "padded", "stuck", "stuck_mask", "update"]
+           "block_iteration", "block_run", "const_value", "jacobi", "padded", "stuck", "stuck_mask",
+           "update"]

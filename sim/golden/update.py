@@ -13,7 +13,7 @@ import numpy as np
 import sim.golden.bignum as bignum
 
 __all__ = ["padded", "update", "stuck", "const_value", "stuck_mask", "block_iteration",
-           "jacobi"]
+           "block_run", "jacobi"]
 
 
 # -- the update, on a plain grid (outside = obstacle) -----------------------------------------
@@ -83,6 +83,42 @@ def block_iteration(values, const, sat, precision: int):
     new = update(grid, const, const_value(sat, precision), precision)
     changed = bool((~bignum.equal(new, digits)).any())
     return bignum.to_ints(new), changed, stuck(grid, const)
+
+
+def block_run(const, sat, precision: int, iters: int):
+    """Every iteration of a one-block run at one precision, in the control's order.
+
+    The block starts as the clear pass leaves it (free nodes 0, goals ``2**p - 1``) and is
+    visited until a visit's first iteration changes nothing; a visit ends after ``iters``
+    iterations or at the first iteration that changes nothing. This is the schedule of
+    :class:`~sim.golden.model.GoldenModel` for one block and one level, iteration by
+    iteration (the model itself reports whole visits).
+
+    Parameters
+    ----------
+    const, sat : ndarray of bool
+        Constant flag and Sat (goal) bit of every node of the block (outside = obstacle).
+    precision : int
+        Bits of the values.
+    iters : int
+        Iterations ``I`` per visit at most.
+
+    Returns
+    -------
+    list of (values, changed, stuck)
+        :func:`block_iteration`'s result for every iteration, in order.
+    """
+    values = np.zeros(np.shape(sat), dtype=object)     # Python ints: any precision
+    values[np.asarray(sat, dtype=bool)] = (1 << precision) - 1
+    out = []
+    while True:
+        visit = []
+        while len(visit) < iters and (not visit or visit[-1][1]):
+            values, changed, stuck_nodes = block_iteration(values, const, sat, precision)
+            visit.append((values, changed, stuck_nodes))
+        out += visit
+        if not visit[0][1]:
+            return out
 
 
 def jacobi(const: np.ndarray, sat: np.ndarray, precision: int, *, start=None,
