@@ -245,8 +245,8 @@ class Array(wiring.Component):
         ]
 
         # The decision cycle is the nodes' latch strobe. Both outputs are registered: the
-        # changed flags restart in that very cycle, and benches wait for iter_end's rising
-        # edge, which must not glitch.
+        # nodes clear their changed flags at the end of that cycle, and benches wait for
+        # iter_end's rising edge, which must not glitch.
         with m.If(ctl.bus.node.latch):
             m.d.sync += self.changed.eq(dp.changed)
         m.d.sync += self.iter_end.eq(ctl.bus.node.latch)
