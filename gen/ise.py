@@ -38,6 +38,7 @@ from amaranth.lib.cdc import ResetSynchronizer
 from amaranth.vendor import XilinxPlatform
 
 from hdl.params import CLOCK_MHZ, HarmonicConfig
+from sim.paper import DEVICE as PAPER_DEVICE
 
 __all__ = [
     "DEVICE",
@@ -50,10 +51,11 @@ __all__ = [
     "period_ns",
 ]
 
-#: Target device of the paper: Virtex-4 XC4VLX160, FF1513 package, speed grade -12.
-DEVICE = "xc4vlx160"
-PACKAGE = "ff1513"
-SPEED = "12"
+#: Target device of the paper (``sim.paper.DEVICE``): Virtex-4 XC4VLX160, FF1513 package,
+#: speed grade -12.
+DEVICE = PAPER_DEVICE["device"]
+PACKAGE = PAPER_DEVICE["package"]
+SPEED = PAPER_DEVICE["speed"]
 #: The part as Amaranth writes it into the ``-p`` option of the XST script.
 PART = f"{DEVICE}{PACKAGE}-{SPEED}"
 

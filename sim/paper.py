@@ -52,6 +52,9 @@ def contraction_gamma(n: int, m: int) -> float:
 #: The paper's chip: Xilinx XC4VLX160-ff1513-12 (DS112).
 DEVICE = {
     "name": "XC4VLX160",
+    "device": "xc4vlx160",
+    "package": "ff1513",
+    "speed": "12",
     "part": "xc4vlx160ff1513-12",
     "logic_cells": 135_168,
     "slices": 67_584,
