@@ -1,4 +1,4 @@
-"""The ``harmonic`` command line: ``plan``, ``generate``, ``simulate``, ``report``.
+"""The ``harmonic`` command line: ``plan``, ``precision``, ``generate``, ``simulate``, ``report``.
 
 Bad input gets one line on stderr and exit status 2, and nothing is written to ``--out``.
 """
@@ -6,15 +6,20 @@ Bad input gets one line on stderr and exit status 2, and nothing is written to `
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
 from gen import generate, simulate
-from gen.options import (Staging, Progress, UsageError, add_config_args, add_map_args,
-                         config_from_args, load_map_input)
+from gen.options import (Staging, Progress, UsageError, add_config_args, add_map_args, choose,
+                         config_from_args, describe_window, load_map_input, show_probe,
+                         world_values)
+from hdl.params import MIN_PRECISION
 from sim import report
+from sim.maps import reachable
 from sim.planning.outputs import write_outputs
 from sim.planning.planner import goal_runs, plan, spread_starts
+from sim.planning.precision import MAX_BITS, find_precision_for_runs
 
 __all__ = ["main"]
 
@@ -22,19 +27,21 @@ __all__ = ["main"]
 def cmd_plan(args) -> int:
     inp = load_map_input(args)
     grid = inp.grid
-    config = config_from_args(args, grid.free.shape)
-    goals = inp.goals or list(grid.goals)
+    goals = inp.goals
     starts = inp.starts
     if args.spread:
-        starts = starts + spread_starts(grid.free, args.spread)
+        starts = starts + spread_starts(grid.free, args.spread, reachable(grid.free,
+                                                                          inp.all_goals))
     if not starts and not inp.scenarios:
-        starts = list(grid.starts)
+        starts = inp.map_starts
     runs = goal_runs(goals, starts, inp.scenarios)
     if not runs:
         raise UsageError("no goal: give --goal X,Y (or G cells in the map, or --scen FILE)")
     staging = Staging(Path(args.out))
-    print(f"harmonic plan {grid.name}: {grid.rows}x{grid.cols} map, {config.describe()}",
-          file=sys.stderr)
+    source = inp.window.source
+    choice = choose(args, inp, [r.goals for r in runs],
+                    f"harmonic plan {source.name}: {source.rows}x{source.cols} map")
+    config = choice.config
     progress = Progress(len(config.schedule), enabled=not args.quiet)
 
     def on_run(run, result, seconds):
@@ -48,7 +55,7 @@ def cmd_plan(args) -> int:
 
     try:
         result = plan(config, grid, runs, map_name=str(args.map), progress=progress,
-                      on_run=on_run)
+                      on_run=on_run, window=inp.window, auto=choice.as_dict())
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     with staging as tmp:
@@ -57,6 +64,33 @@ def cmd_plan(args) -> int:
           f"at p={result.precision}, {result.reached}/{len(result.records)} paths reach a goal",
           file=sys.stderr)
     return 0
+
+
+def cmd_precision(args) -> int:
+    inp = load_map_input(args)
+    goal_sets = [r.goals for r in goal_runs(inp.goals, [], inp.scenarios)]
+    if not goal_sets:
+        raise UsageError("no goal: give --goal X,Y (or G cells in the map, or --scen FILE)")
+    if not MIN_PRECISION <= args.max_bits:
+        raise UsageError(f"--max-bits {args.max_bits}: must be at least {MIN_PRECISION}")
+    if not args.json:
+        line = describe_window(inp.window)
+        if line:
+            print(line, file=sys.stderr)
+    bits, searches = find_precision_for_runs(inp.grid.free, goal_sets, limit=args.max_bits,
+                                             on_probe=None if args.json else show_probe)
+    if args.json:
+        runs = [{"goals": [list(inp.window.to_frame(g)) for g in goals], **s.as_dict()}
+                for goals, s in zip(goal_sets, searches)]
+        print(json.dumps({"map": str(args.map), "precision": bits, "max_bits": args.max_bits,
+                          "frame": inp.window.as_dict(), "runs": runs}))
+    elif bits is None:
+        print(f"{inp.grid.name}: stuck nodes remain at {args.max_bits} bits (--max-bits)")
+    else:
+        below = [s.stuck_below for s in searches if s.precision == bits][0]
+        print(f"{inp.grid.name}: {bits} bits (the least fixed point has no stuck node at "
+              f"{bits} bits" + (f" and {below} at {bits - 1})" if below else ")"))
+    return 0 if bits is not None else 1
 
 
 # -- generate / simulate ------------------------------------------------------------------------
@@ -87,11 +121,20 @@ def _parser() -> argparse.ArgumentParser:
     plan = sub.add_parser("plan", help="run the golden model on a map and draw trajectories")
     add_map_args(plan)
     plan.add_argument("--spread", type=int, default=0, metavar="N",
-                      help="add N x N equally spread starts")
+                      help="add about N x N equally spread starts, on cells a goal reaches")
     add_config_args(plan)
     plan.add_argument("--out", required=True, metavar="DIR")
     plan.add_argument("-q", "--quiet", action="store_true")
     plan.set_defaults(func=cmd_plan)
+
+    prec = sub.add_parser("precision", help="the least precision at which the potential of a "
+                          "map has no stuck node")
+    add_map_args(prec)
+    prec.add_argument("--max-bits", type=int, default=MAX_BITS, metavar="P",
+                      help=f"search no higher (default {MAX_BITS}, the most one block holds)")
+    prec.add_argument("--json", action="store_true",
+                      help="print one JSON object (key precision) on stdout")
+    prec.set_defaults(func=cmd_precision)
 
     gen = sub.add_parser("generate", help="write the Verilog and the Virtex-4 project")
     add_config_args(gen)
@@ -123,7 +166,7 @@ def main(argv=None) -> int:
     for action in parser._subparsers._group_actions:  # noqa: SLF001
         for sp in action.choices.values():
             sp.error = lambda message, sp=sp: _die(f"{sp.prog}: {message}")
-    args = parser.parse_args(argv)
+    args = parser.parse_args(world_values(sys.argv[1:] if argv is None else list(argv)))
     try:
         return args.func(args)
     except UsageError as exc:

@@ -15,13 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from gen.options import Staging, UsageError, config_from_args, load_map_input
+from gen.options import Staging, UsageError, choose, load_map_input
 from sim import golden
 from sim.golden import bignum
 from sim.hardware.runner import (SIMULATORS, SimulationError, compare, compare_decisions,
                                  golden_replay, run_hardware)
 from sim.planning.outputs import write_outputs
-from sim.planning.planner import PlanResult, path_records, trace_paths
+from sim.planning.planner import (GoalRun, PlanResult, optimal_lengths, path_records,
+                                  trace_paths)
 
 __all__ = ["cmd_simulate", "HARDWARE_DECISION_CELLS"]
 
@@ -44,12 +45,14 @@ def cmd_simulate(args) -> int:
                          f"{' or '.join(SIMULATORS)}")
     inp = load_map_input(args)
     grid = inp.grid
-    config = config_from_args(args, grid.free.shape)
-    goals = inp.goals or list(grid.goals)
+    goals = inp.goals
     if not goals:
         raise UsageError("no goal: give --goal X,Y (or G cells in the map)")
-    starts = inp.starts or list(grid.starts)
+    starts = inp.starts or inp.map_starts
     staging = Staging(Path(args.out))
+    choice = choose(args, inp, [goals], f"harmonic simulate {grid.name} on {args.sim}",
+                    quiet=args.quiet)
+    config = choice.config
     try:
         problem = golden.prepare(grid.free, goals, config)
     except ValueError as exc:
@@ -61,9 +64,6 @@ def cmd_simulate(args) -> int:
     # function on the hardware's values, which the decision check holds equal).
     all_cells = len(free_cells) <= HARDWARE_DECISION_CELLS
     decide_cells = free_cells if all_cells else [tuple(s) for s in starts]
-    if not args.quiet:
-        print(f"harmonic simulate {grid.name} on {args.sim}: {config.describe()}",
-              file=sys.stderr)
     t0 = time.perf_counter()
     try:
         hw = run_hardware(config, problem.const, problem.sat, decide=decide_cells, sim=args.sim,
@@ -81,6 +81,7 @@ def cmd_simulate(args) -> int:
     ints = hw["values"][:rows, :cols]
     decider = (lambda x, y: table[(x, y)]) if all_cells else None
     paths = trace_paths(ints, problem, starts, decider=decider)
+    optimum = optimal_lengths(problem, GoalRun(goals, starts))
     precision = hw["precision"]
     stuck = int(golden.stuck_mask(bignum.from_ints(hw["values"], precision), problem.const,
                                   precision).sum())
@@ -88,8 +89,9 @@ def cmd_simulate(args) -> int:
         map=str(args.map), grid=grid, config=config, problem=problem, status=hw["status"],
         precision=precision, sweeps=hw["sweeps"], block_iterations=hw["block_iterations"],
         cycles=hw["cycles"], stuck=stuck, values=bignum.from_ints(ints, precision),
-        records=path_records(paths, hw["status"], {}), drawn=[rp for _, rp in paths],
-        golden_seconds=golden_seconds,
+        records=path_records(paths, hw["status"], optimum, inp.window),
+        drawn=[rp for _, rp in paths], golden_seconds=golden_seconds, window=inp.window,
+        auto=choice.as_dict(),
         extra={
             "simulator": args.sim, "match": not diffs, "differences": diffs,
             "golden_cycles": ref.cycles, "simulated_clocks": hw["sim_clocks"],

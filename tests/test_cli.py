@@ -62,13 +62,22 @@ def test_scenario_paths_reach_their_goals(tmp_path, name):
         assert s["path_length_ratio"] >= 0.85
 
 
-def test_spread_starts_on_a_ros_map(tmp_path):
+def test_ros_map_plans_with_no_flags_goals_in_metres_starts_spread_on_reachable_cells(tmp_path):
     out = tmp_path / "ros"
-    r = harmonic("plan", f"{MAPS}/ros/lse_arena.yaml", "--goal", "40,30", "--spread", "4",
-                 "--out", out, "-q")
+    # 2.025, 1.475 m is the centre of the cell 40,30 (0.05 m cells, origin 0,0, 60 rows).
+    r = harmonic("plan", f"{MAPS}/ros/lse_arena.yaml", "--goal-world", "2.025,1.475",
+                 "--start-world", "0.3,2.8", "--spread", "4", "--out", out, "-q")
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "complete" and s["reached"] == len(s["paths"]) > 4
+    assert s["status"] == "complete" and s["reached"] == len(s["paths"]) == 17
+    assert s["goals"] == [[40, 30]] and s["goals_world"] == [[2.025, 1.475]]
+    first = s["paths"][0]
+    assert first["start"] == [6, 3] and first["world"]["start"] == [0.325, 2.825]
+    assert first["world"]["goal"] == [2.025, 1.475]
+    assert s["config"]["auto"]["chosen"] == ["blocks"] and s["config"]["pmax"] == 255
+    assert 0.9 < s["path_length_ratio"] < 1.5  # against the octile optimum of every start
+    obstacle = np.load(out / "potential.npz")["obstacle"]
+    assert not any(obstacle[p["start"][1], p["start"][0]] for p in s["paths"])
 
 
 BAD = {

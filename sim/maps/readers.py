@@ -293,7 +293,8 @@ def read_ros_map(path_yaml: str | Path, *, unknown_as_obstacle: bool = True) -> 
     Returns
     -------
     GridMap
-        With ``resolution``, ``origin`` and ``yaw`` set; no goals or starts.
+        With ``resolution``, ``origin`` and ``yaw`` set, and ``unknown`` when unknown cells
+        are obstacles; no goals or starts.
 
     Notes
     -----
@@ -368,7 +369,8 @@ def read_ros_map(path_yaml: str | Path, *, unknown_as_obstacle: bool = True) -> 
         free |= unknown
     return GridMap(free=free, goals=[], starts=[], name=path.stem, resolution=resolution,
                    origin=(float(origin[0]), float(origin[1])),
-                   yaw=float(origin[2]) if len(origin) == 3 else 0.0)
+                   yaw=float(origin[2]) if len(origin) == 3 else 0.0,
+                   unknown=unknown if unknown_as_obstacle else None)
 
 
 def read_image_map(path: str | Path, *, threshold: float = 0.5) -> GridMap:

@@ -17,22 +17,41 @@ import numpy as np
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 from sim import golden
 from sim.golden import bignum
-from sim.maps import GridMap, Scenario
-from sim.planning.trajectory import Path, discrete_path, robot_path
+from sim.maps import GridMap, Scenario, Window
+from sim.planning.trajectory import Path, discrete_path, octile_distance, robot_path
 
 __all__ = ["GoalRun", "PlanResult", "plan", "goal_runs", "spread_starts", "select_scenarios",
-           "trace_paths", "path_records"]
+           "trace_paths", "path_records", "optimal_lengths"]
 
 
-def spread_starts(free: np.ndarray, n: int) -> list[tuple[int, int]]:
-    """About ``n`` x ``n`` free cells spread evenly over the map (the paper's Fig. 1)."""
+def spread_starts(free: np.ndarray, n: int,
+                  reachable: np.ndarray | None = None) -> list[tuple[int, int]]:
+    """About ``n`` x ``n`` starts spread evenly over the map (the paper's Fig. 1).
+
+    The map is cut into ``n`` x ``n`` equal regions. Without ``reachable``, a region's start is
+    its centre cell when that is free. With ``reachable`` (free cells a goal reaches), it is the
+    reachable cell nearest the centre, and a region with none has no start: on a robot's map,
+    mostly unknown space, the centres would seldom be usable.
+    """
     rows, cols = free.shape
     out = []
-    for fy in (np.arange(n) + 0.5) / n:
-        for fx in (np.arange(n) + 0.5) / n:
-            x, y = int(fx * cols), int(fy * rows)
-            if free[y, x]:
-                out.append((x, y))
+    if reachable is None:
+        for fy in (np.arange(n) + 0.5) / n:
+            for fx in (np.arange(n) + 0.5) / n:
+                x, y = int(fx * cols), int(fy * rows)
+                if free[y, x]:
+                    out.append((x, y))
+        return out
+    ys_edges = np.linspace(0, rows, n + 1).round().astype(int)
+    xs_edges = np.linspace(0, cols, n + 1).round().astype(int)
+    for i in range(n):
+        for j in range(n):
+            (y0, y1), (x0, x1) = ys_edges[i:i + 2], xs_edges[j:j + 2]
+            ys, xs = np.nonzero(reachable[y0:y1, x0:x1])
+            if xs.size:
+                k = int(np.argmin((xs + 0.5 - (x1 - x0) / 2) ** 2
+                                  + (ys + 0.5 - (y1 - y0) / 2) ** 2))
+                out.append((int(xs[k]) + int(x0), int(ys[k]) + int(y0)))
     return out
 
 
@@ -89,20 +108,59 @@ def trace_paths(values: np.ndarray, problem: golden.Problem, starts, *,
     return out
 
 
-def path_records(paths, status: str, optimum: dict[int, float]) -> list[dict]:
-    """The ``paths`` entries of ``summary.json`` (SPEC section 7)."""
+def path_records(paths, status: str, optimum: dict[int, float],
+                 window: Window | None = None) -> list[dict]:
+    """The ``paths`` entries of ``summary.json`` (SPEC section 7).
+
+    Cells are the frame's (``window``: the original map's, with the crop's offset added);
+    maps with a world frame add ``world``: start, goal, robot path and its length in metres.
+    ``optimum`` gives the optimal length of a path by index (a scenario's, or
+    :func:`optimal_lengths`).
+    """
+    place = window.to_frame if window is not None else (lambda c: c)
+
+    def cell(c):
+        return list(place(c)) if c else None
+
     records = []
     for i, (dp, rp) in enumerate(paths):
-        rec = {"start": list(dp.start), "reached": dp.reached,
-               "goal": list(dp.goal) if dp.goal else None,
-               "discrete_steps": len(dp.points) - 1,
-               "robot": rp.as_dict(), "status": status}
+        robot = rp.as_dict()
+        robot["start"], robot["goal"] = cell(rp.start), cell(rp.goal)
+        rec = {"start": cell(dp.start), "reached": dp.reached, "goal": cell(dp.goal),
+               "discrete_steps": len(dp.points) - 1, "robot": robot, "status": status}
         if i in optimum:
             rec["optimal_length"] = optimum[i]
             if rp.reached and optimum[i] > 0:
                 rec["length_ratio"] = round(rp.length / optimum[i], 4)
+        if window is not None and window.grid.has_world:
+            rec["world"] = _world_record(window, dp, rp)
         records.append(rec)
     return records
+
+
+def _world_record(window: Window, dp: Path, rp: Path) -> dict:
+    def metres(px, py):
+        return [round(v, 4) for v in window.world(px, py)]
+    return {"start": metres(dp.start[0] + 0.5, dp.start[1] + 0.5),
+            "goal": metres(dp.goal[0] + 0.5, dp.goal[1] + 0.5) if dp.goal else None,
+            "robot_length_m": round(rp.length * window.grid.resolution, 4),
+            "robot_path": [metres(px, py) for px, py in rp.points]}
+
+
+def optimal_lengths(problem: golden.Problem, run: GoalRun) -> dict[int, float]:
+    """``run.optimum`` completed with the octile distance to the nearest goal for the starts
+    that have no scenario's optimum (MovingAI's rules, :func:`octile_distance`)."""
+    optimum = dict(run.optimum)
+    missing = [i for i in range(len(run.starts)) if i not in optimum]
+    if missing:
+        rows, cols = problem.map_shape
+        dist = octile_distance(~problem.const[:rows, :cols] | problem.sat[:rows, :cols],
+                               problem.goals)
+        for i in missing:
+            x, y = run.starts[i]
+            if np.isfinite(dist[y, x]):
+                optimum[i] = round(float(dist[y, x]), 4)
+    return optimum
 
 
 @dataclass
@@ -135,6 +193,11 @@ class PlanResult:
         Wall time of the golden model.
     extra : dict
         Keys a command adds to ``summary.json`` (``simulate``: simulator, match, ...).
+    window : Window, optional
+        Where ``grid`` sits in the map given (resampled, cropped); default the whole of it.
+    auto : dict, optional
+        How the configuration was chosen (:meth:`sim.planning.autoconfig.Choice.as_dict`),
+        recorded as ``config["auto"]``.
     """
 
     map: str
@@ -153,17 +216,28 @@ class PlanResult:
     runs: int = 1
     golden_seconds: float = 0.0
     extra: dict = field(default_factory=dict)
+    window: Window | None = None
+    auto: dict | None = None
 
     @property
     def reached(self) -> int:
         return sum(r["reached"] for r in self.records)
 
+    @property
+    def frame(self) -> Window:
+        """:attr:`window`, or the whole grid when there is none."""
+        return self.window if self.window is not None else Window.of(self.grid)
+
     def summary(self) -> dict:
         """``summary.json``: the keys of SPEC section 7, then :attr:`extra`."""
         ratios = [r["length_ratio"] for r in self.records if "length_ratio" in r]
+        frame = self.frame
+        config = self.config.as_dict()
+        config["auto"] = self.auto
         out = {
             "map": self.map,
-            "map_shape": [self.grid.rows, self.grid.cols],
+            "map_shape": [frame.frame.rows, frame.frame.cols],
+            "frame": frame.as_dict(),
             "status": self.status,
             "precision": self.precision,
             "schedule": list(self.config.schedule),
@@ -173,33 +247,41 @@ class PlanResult:
             f"hardware_seconds_at_{CLOCK_MHZ}MHz": self.cycles / (CLOCK_MHZ * 1e6),
             "golden_seconds": round(self.golden_seconds, 3),
             "free": self.problem.n_free,
-            "unreachable": int(self.problem.unreachable.sum()),
+            "unreachable": int(self.problem.unreachable.sum()) + frame.free_outside,
             "stuck": self.stuck,
-            "goals": [list(g) for g in self.problem.goals],
+            "goals": [list(frame.to_frame(g)) for g in self.problem.goals],
             "runs": self.runs,
             "paths": self.records,
             "reached": self.reached,
             "robot_reached": sum(r["robot"]["reached"] for r in self.records),
             "path_length_ratio": round(float(np.mean(ratios)), 4) if ratios else None,
-            "config": self.config.as_dict(),
+            "config": config,
         }
+        if frame.grid.has_world:
+            out["goals_world"] = [[round(v, 4) for v in frame.world(x + 0.5, y + 0.5)]
+                                  for x, y in self.problem.goals]
         out.update(self.extra)
         return out
 
 
 def plan(config: HarmonicConfig, grid: GridMap, runs: Sequence[GoalRun], *, map_name: str,
          progress: Callable | None = None,
-         on_run: Callable[[GoalRun, golden.Result, float], None] | None = None) -> PlanResult:
+         on_run: Callable[[GoalRun, golden.Result, float], None] | None = None,
+         window: Window | None = None, auto: dict | None = None) -> PlanResult:
     """Run the golden model for every goal set and climb its potential from the starts.
 
     Parameters
     ----------
+    grid : GridMap
+        The grid computed (``window.grid`` when there is a window).
     runs : sequence of GoalRun
-        At least one (:func:`goal_runs`).
+        At least one (:func:`goal_runs`), in ``grid``'s cells.
     progress : callable, optional
         Passed to :class:`sim.golden.GoldenModel` (called after every sweep).
     on_run : callable, optional
         Called after each run with the run, its result and its wall time.
+    window, auto : optional
+        Kept in the result (:class:`PlanResult`).
 
     Raises
     ------
@@ -224,7 +306,7 @@ def plan(config: HarmonicConfig, grid: GridMap, runs: Sequence[GoalRun], *, map_
             totals[k] += getattr(result, k)
         values = result.values[:, :rows, :cols]
         paths = trace_paths(bignum.to_ints(values), problem, run.starts)
-        records += path_records(paths, result.status, run.optimum)
+        records += path_records(paths, result.status, optimal_lengths(problem, run), window)
         statuses.add(result.status)
         if first is None:
             first = (problem, result, values, [rp for _, rp in paths])
@@ -235,4 +317,4 @@ def plan(config: HarmonicConfig, grid: GridMap, runs: Sequence[GoalRun], *, map_
         map=map_name, grid=grid, config=config, problem=problem,
         status="complete" if statuses == {"complete"} else "incomplete",
         precision=result.precision, stuck=result.stuck, values=values, records=records,
-        drawn=drawn, runs=len(runs), golden_seconds=seconds, **totals)
+        drawn=drawn, runs=len(runs), golden_seconds=seconds, window=window, auto=auto, **totals)

@@ -14,7 +14,8 @@ __all__ = ["plot_potential"]
 
 
 def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarray, paths,
-                   out: str | FsPath, *, title: str = "", precision: int | None = None) -> None:
+                   out: str | FsPath, *, title: str = "", precision: int | None = None,
+                   offset: tuple[int, int] = (0, 0)) -> None:
     """Write a PNG of the potential in log scale with trajectories on top.
 
     Parameters
@@ -24,8 +25,12 @@ def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarr
     obstacle, goal : ndarray of bool
     paths : iterable of :class:`sim.planning.trajectory.Path`
     out : path of the PNG
+    offset : (int, int)
+        Map cell of the arrays' cell ``(0, 0)``: the axes show the map's cells, so a cropped
+        potential is drawn where it lies in the map.
     """
     rows, cols = obstacle.shape
+    ox, oy = offset
     shown = np.where(obstacle | ~np.isfinite(log2_values), np.nan, log2_values)
     finite = shown[np.isfinite(shown)]
     vmin = float(finite.min()) if finite.size else -1.0
@@ -35,19 +40,19 @@ def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarr
                            dpi=110)
     cmap = plt.get_cmap("viridis").with_extremes(bad="#202020")
     im = ax.imshow(shown, cmap=cmap, vmin=vmin, vmax=0.0, interpolation="nearest",
-                   extent=(0, cols, rows, 0))
+                   extent=(ox, ox + cols, oy + rows, oy))
     cb = fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
     cb.set_label("log2 potential" + (f" (p = {precision})" if precision else ""))
     gy, gx = np.nonzero(goal)
     for path in paths:
         pts = np.asarray(path.points, dtype=float)
         colour = "#ff5050" if path.reached else "#ffffff"
-        ax.plot(pts[:, 0], pts[:, 1], "-", color=colour, lw=1.2, alpha=0.9)
-        ax.plot(pts[0, 0], pts[0, 1], "o", color=colour, ms=3)
-    ax.plot(gx + 0.5, gy + 0.5, "*", color="#ffd700", ms=12, mec="black", mew=0.6, ls="none",
+        ax.plot(pts[:, 0] + ox, pts[:, 1] + oy, "-", color=colour, lw=1.2, alpha=0.9)
+        ax.plot(pts[0, 0] + ox, pts[0, 1] + oy, "o", color=colour, ms=3)
+    ax.plot(gx + 0.5 + ox, gy + 0.5 + oy, "*", color="#ffd700", ms=12, mec="black", mew=0.6, ls="none",
             label="goal")
-    ax.set_xlim(0, cols)
-    ax.set_ylim(rows, 0)
+    ax.set_xlim(ox, ox + cols)
+    ax.set_ylim(oy + rows, oy)
     ax.set_xlabel("x (column)")
     ax.set_ylabel("y (row)")
     if title:

@@ -18,8 +18,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
 
-__all__ = ["Path", "discrete_path", "robot_path", "octile_length"]
+__all__ = ["Path", "discrete_path", "robot_path", "octile_length", "octile_distance"]
 
 # E, N, W, S in (dx, dy), the decision module's order.
 _STEPS = ((1, 0), (0, -1), (-1, 0), (0, 1))
@@ -158,3 +160,32 @@ def octile_length(points) -> float:
     d = np.abs(np.diff(pts, axis=0))
     return float((np.maximum(d[:, 0], d[:, 1]) + (math.sqrt(2) - 1)
                   * np.minimum(d[:, 0], d[:, 1])).sum())
+
+
+def octile_distance(free: np.ndarray, goals) -> np.ndarray:
+    """Shortest 8-connected distance from every free cell to the nearest of ``goals``.
+
+    The MovingAI rules (``maps/README.md``): straight steps cost 1, diagonal steps sqrt(2) and
+    need both orthogonal neighbours free (no corner cutting). Cells no goal reaches get
+    ``inf``. This is the optimum of the starts that do not come with a scenario's.
+    """
+    free = np.asarray(free, dtype=bool)
+    rows, cols = free.shape
+    index = np.arange(rows * cols).reshape(rows, cols)
+    src, dst, cost = [], [], []
+    for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        # Pairs a -> b = a + (dx, dy) with both cells free (diagonally, both corners too).
+        ya = slice(max(0, -dy), rows - max(0, dy))
+        yb = slice(ya.start + dy, ya.stop + dy)
+        xa, xb = slice(0, cols - dx), slice(dx, cols)
+        ok = free[ya, xa] & free[yb, xb]
+        if dx and dy:
+            ok &= free[ya, xb] & free[yb, xa]
+        src.append(index[ya, xa][ok])
+        dst.append(index[yb, xb][ok])
+        cost.append(np.full(int(ok.sum()), math.sqrt(2) if dx and dy else 1.0))
+    src, dst, cost = np.concatenate(src), np.concatenate(dst), np.concatenate(cost)
+    graph = coo_matrix((cost, (src, dst)), shape=(rows * cols,) * 2).tocsr()
+    sources = [index[y, x] for x, y in goals]
+    dist = dijkstra(graph, directed=False, indices=sources, min_only=True)
+    return np.where(free.ravel(), dist, np.inf).reshape(rows, cols)
