@@ -116,7 +116,8 @@ def test_window_crops_to_the_free_space_goals_reach_plus_one_cell():
     assert window.to_frame((0, 0)) == (3, 4) and window.to_grid((21, 13)) == (18, 9)
     assert window.free_outside == free.sum() - free[4:15, 3:23].sum() == 10
     whole = window.embed(window.grid.free, False)
-    assert np.array_equal(whole[4:15, 3:23], free[4:15, 3:23]) and whole.sum() == free[4:15, 3:23].sum()
+    inside = free[4:15, 3:23]
+    assert np.array_equal(whole[4:15, 3:23], inside) and whole.sum() == inside.sum()
     # The goal's room touches the map's edge: no margin beyond it (outside is obstacle).
     edge = Window.of(GridMap(free)).cropped([(0, 0)])
     assert edge.offset == (0, 0) and edge.grid.free.shape == (2, 2)

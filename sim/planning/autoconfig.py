@@ -43,17 +43,17 @@ def _capacity(n_blocks: int) -> int:
 
 
 def _what_would(shape, array, cluster) -> str:
-    """An array with 2x2 blocks (room for 255 bits) and the coarsening that fits the given
-    array in 2x2 blocks: the two ways out, in flags."""
-    def up(n, m):
-        return math.ceil(n / m) * m
-    bigger = (up(math.ceil(shape[0] / 2), cluster[0]), up(math.ceil(shape[1] / 2), cluster[1]))
+    """The ways out, in flags: an array that takes the map in 2x2 blocks (room for 255 bits)
+    or in one (1023 bits), and the coarsening that fits the given array in 2x2 blocks."""
+    def array_for(parts):
+        return tuple(math.ceil(math.ceil(n / parts) / m) * m for n, m in zip(shape, cluster))
     k = 2
     while math.prod(blocks_for((math.ceil(shape[0] / k), math.ceil(shape[1] / k)), array)) > 4:
         k += 1
-    return (f"give a larger --array ({_text(bigger)} takes it in 2x2 blocks, room for "
-            f"{_capacity(4)} bits) or coarser cells (--scale {k}: "
-            f"{math.ceil(shape[0] / k)}x{math.ceil(shape[1] / k)} cells in at most 2x2 blocks)")
+    return (f"give a larger --array ({_text(array_for(2))} takes it in 2x2 blocks with room "
+            f"for {_capacity(4)} bits, {_text(array_for(1))} in one block with "
+            f"{_capacity(1)}) or coarser cells (--scale {k}: {math.ceil(shape[0] / k)}x"
+            f"{math.ceil(shape[1] / k)} cells in at most 2x2 blocks)")
 
 
 @dataclass(frozen=True)
@@ -146,7 +146,7 @@ def choose_config(shape: tuple[int, int], *, array=DEFAULT.array, cluster=DEFAUL
                 chosen.append("pmax")
         config = make(pmax, tuple(schedule) if schedule is not None else None)
         reason = (f"{where}, which leave room for pmax {capacity}: pmax {pmax}"
-                  if "pmax" in chosen else "as given")
+                  if "pmax" in chosen else f"{where}; pmax {pmax} and the schedule as given")
         return Choice(config, tuple(chosen), reason)
     if not auto_schedule and capacity >= DEFAULT.pmax:
         return Choice(make(DEFAULT.pmax), tuple(chosen),
@@ -167,7 +167,8 @@ def choose_config(shape: tuple[int, int], *, array=DEFAULT.array, cluster=DEFAUL
     p = needed(limit)
     if p is None:
         raise FitError(f"{room}, and the least fixed point at {limit} bits still has stuck "
-                       f"nodes: {_what_would(shape, array, cluster)}")
+                       f"nodes: {_what_would(shape, array, cluster)}; `harmonic precision` "
+                       "says how many bits it needs")
     if pmax is None:
         pmax = capacity if not auto_schedule else max(p, min(DEFAULT.pmax, capacity))
         if pmax != DEFAULT.pmax:

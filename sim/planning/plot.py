@@ -49,8 +49,8 @@ def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarr
         colour = "#ff5050" if path.reached else "#ffffff"
         ax.plot(pts[:, 0] + ox, pts[:, 1] + oy, "-", color=colour, lw=1.2, alpha=0.9)
         ax.plot(pts[0, 0] + ox, pts[0, 1] + oy, "o", color=colour, ms=3)
-    ax.plot(gx + 0.5 + ox, gy + 0.5 + oy, "*", color="#ffd700", ms=12, mec="black", mew=0.6, ls="none",
-            label="goal")
+    ax.plot(gx + 0.5 + ox, gy + 0.5 + oy, "*", color="#ffd700", ms=12, mec="black", mew=0.6,
+            ls="none", label="goal")
     ax.set_xlim(ox, ox + cols)
     ax.set_ylim(oy + rows, oy)
     ax.set_xlabel("x (column)")
