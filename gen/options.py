@@ -268,14 +268,16 @@ def choose(args, inp: MapInput, goal_sets, header: str, *, quiet: bool = False) 
     when the map does not fit the default pmax.
 
     Nothing is printed before the choice is made, so that a map that cannot be made to fit
-    gets one line; then ``header``, how the map was resampled and cropped, what was chosen
-    automatically and why (even when ``quiet``), and the configuration.
+    gets one line (the finder's probes are shown on a terminal only); then ``header``, how the
+    map was resampled and cropped, what was chosen automatically and why (even when
+    ``quiet``), and the configuration.
     """
     window = inp.window
     name = " ".join(["resampled"] * (window.scale > 1) + ["cropped"] * (
         window.grid.free.shape != window.frame.free.shape) + ["map"])
+    shown = show_probe if sys.stderr.isatty() and not quiet else None
     choice = choice_from_args(args, inp.grid.free.shape, lambda limit: find_precision_for_runs(
-        inp.grid.free, goal_sets, limit=limit)[0], name)
+        inp.grid.free, goal_sets, limit=limit, on_probe=shown)[0], name)
     line = describe_window(inp.window)
     auto = set(choice.chosen) - {"blocks"}
     lines = [header] + ([line] if line else []) + (

@@ -115,6 +115,10 @@ def test_automatic_configuration_and_the_precision_command(house, tmp_path, caps
     assert text.returncode == 0, text.stderr
     assert text.stdout == ("room-3x3: 5 bits (the least fixed point has no stuck node at 5 "
                            "bits and 1 at 4)\n")
+    _, small, _ = _plan(capsys, tmp_path / "small", f"{MAPS}/room-3x3.txt", "--schedule", "auto")
+    assert small["schedule"] == [4, 5] and small["precision"] == 5
+    assert small["config"]["pmax"] == 255
+    assert small["config"]["auto"]["chosen"] == ["blocks", "schedule"]
     # A 12x18 array needs 3x3 blocks for the cropped room: no room for pmax 255.
     r, s, _ = _plan(capsys, tmp_path / "auto", house, "--goal-world", GOAL_M, "--start-world",
                     START_M, "--array", "12x18")
