@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hdl.control import EVENT_CODES
+from hdl.events import EVENT_CODES
 from hdl.host import ram_address
 from hdl.params import POSITION_FRACTION, HarmonicConfig
 from sim.hardware.codec import (Decision, Status, block_values, block_words, cell_centre,
