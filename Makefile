@@ -11,7 +11,7 @@ DEMO   ?= build/demo
 
 export PYTHONWARNINGS ?= error::DeprecationWarning:amaranth
 
-.PHONY: help venv test test-slow demo synth synth-top lint bench report report-quick clean check-iverilog
+.PHONY: help venv test test-slow demo synth synth-top timing lint bench report report-quick clean check-iverilog
 
 help:
 	@echo "make demo       plan on a bundled real map, write the picture (build/demo)"
@@ -19,6 +19,7 @@ help:
 	@echo "make test-slow  the large simulations too"
 	@echo "make synth      Yosys Virtex-4 area of one node and one cluster"
 	@echo "make synth-top  Yosys Virtex-4 area of the whole default design (~20 min)"
+	@echo "make timing     nextpnr-ecp5 fmax of the whole design, two sizes, 3 seeds (slow)"
 	@echo "make lint       verilator -Wall lint of the default design"
 	@echo "make bench      speed benchmarks (JSON + table in build/bench)"
 	@echo "make report     rerun the paper's experiments (build/report/report.md, ~5 min)"
@@ -63,6 +64,13 @@ synth: $(STAMP)
 synth-top: $(STAMP)
 	$(BIN)/harmonic generate --out build/default -q
 	$(PY) -m gen.synth --verilog build/default/top.v --top top
+
+# nextpnr-ecp5 (LFE5U-85F) place and route of the whole design at two sizes (gen/timing.py,
+# DESIGN_SIZES), seeds one after the other; the tables go to build/timing/timing.{json,md}.
+TIMING_SIZES ?= small,large
+TIMING_SEEDS ?= 1,2,3
+timing: $(STAMP)
+	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) --out build/timing
 
 # verilator --lint-only -Wall on the default design, with the waivers of gen/verilator_lint.vlt
 lint: $(STAMP)
