@@ -8,15 +8,20 @@ Sequence of a run (the FSM's states)::
     START      not counted: counters to 0, first level, clear pass from block 0
     E0 E1 E2   block entry: Sat word, flag word, first read address (BLOCK_ENTER_CYCLES)
     PASS       p + 2 cycles: the clear pass of a block (Sat/0 to every value word) or an
-               iteration; the cycle after an iteration decides (early stop: no node changed,
-               or I iterations done)
+               iteration; cycle ``flag_latency`` of the next iteration decides (early stop:
+               no node changed, or I iterations done), when the nodes' changed flags of
+               cycle 0 have come through the array's pipelined OR tree
     LEVEL      1 cycle: precision = schedule[level], a rising phase, the first sweep
     BOUNDARY   before every visit: a due event is applied (raising, rising phase) or held
                (HOLD_CYCLES); with none left, this cycle is E0 of the visit
     SWEEP_END  1 cycle: converged? then held events, completion, next level or restart
     HELD_RAISE, HELD_LOWER   held events applied at a converged sweep, one after the other
     DONE       counters stop; an event restarts the run at the current precision
-    READ_E0 .. READ_PASS     when stopped: one read-only pass over the robot's block
+    READ_SETUP .. READ_PASS  when stopped: one read-only pass over the robot's block
+
+Every RAM address on the bus comes from registers: the block base is a register stepped by
+``pmax + 1`` from block to block (and looked up in a table of constants for the robot's block),
+never a product (``docs/architecture.md``, Timing).
 
 Events are applied by :class:`hdl.events.EventEngine` (3 + 2 * (pmax + 1) cycles). The state
 that takes an event is the engine's take cycle; the control then waits in a state named after
@@ -69,11 +74,14 @@ class Control(wiring.Component):
     bus : Out(ControlBus)
         Base, precision and strobes to the clusters and the border nodes.
     block_row, block_col : Out
-        Raster position of the block on the bus (for the border nodes and the decision).
+        Raster position of the block on the bus (for the border nodes).
+    block : Out
+        Raster index of the block on the bus (for the decision window).
     border_write, border_clear : Out(1)
         Border RAMs: write the neighbours' slots in this pass; clear the own slot.
     changed, stuck : In(1)
-        OR of the nodes' changed flags (valid in the decision cycle) and stuck flags.
+        OR of the nodes' changed and stuck flags through the array's OR tree: what the nodes
+        held ``config.flag_latency`` cycles before.
     ram : Out(ArrayHostLink)
         Word access to the cluster RAMs for events (the top gives it to the host when idle).
     ram_active : Out(1)
@@ -83,7 +91,7 @@ class Control(wiring.Component):
     decide : In(1)
         When stopped: run one read-only pass over ``robot_block`` (fresh decision).
     robot_block : In
-        Block of the robot (for ``decide``).
+        Block of the robot (for ``decide``; registered by the top).
     event, event_valid : In
         An event (:class:`hdl.events.EventLayout`) pushed into the incoming FIFO.
     event_ready : Out(1)
@@ -113,6 +121,7 @@ class Control(wiring.Component):
             "bus": Out(ControlBus(config)),
             "block_row": Out(range(max(2, br))),
             "block_col": Out(range(max(2, bc))),
+            "block": Out(range(max(2, config.n_blocks))),
             "border_write": Out(1),
             "border_clear": Out(1),
             "changed": In(1),
@@ -183,9 +192,17 @@ class Control(wiring.Component):
         block_iterations = Signal(COUNTER_WIDTHS["block_iterations"])
         sweeps = Signal(COUNTER_WIDTHS["sweeps"])
         events = Signal(COUNTER_WIDTHS["events"])
+        base = Signal(c.address_width)           # block * (pmax + 1), kept in step with block
+        # Block bases of the robot's block: a table of constants, not a multiplier.
+        bases = ValueArray(Signal(c.address_width, init=b * wpb, name=f"block_base_{b}")
+                           for b in range(max(2, c.n_blocks)))
+        # The decision cycle: cycle `flag_latency` of the pass after an iteration, when the
+        # OR tree shows the changed flags the nodes held in its cycle 0.
+        decide_k = c.flag_latency
 
         m.d.comb += [
-            bus.base.eq(block * wpb),
+            bus.base.eq(base),
+            self.block.eq(block),
             bus.precision.eq(Mux(clearing, c.pmax, p)),
             self.block_row.eq(brow),
             self.block_col.eq(bcol),
@@ -217,12 +234,12 @@ class Control(wiring.Component):
 
         # -- blocks in raster order ---------------------------------------------------------
         def goto_block(b, row, col):
-            return [block.eq(b), brow.eq(row), bcol.eq(col)]
+            return [block.eq(b), brow.eq(row), bcol.eq(col), base.eq(b * wpb)]
 
         def next_block():
             last_col = bcol == c.blocks[1] - 1
             return [block.eq(block + 1), bcol.eq(Mux(last_col, 0, bcol + 1)),
-                    brow.eq(Mux(last_col, brow + 1, brow))]
+                    brow.eq(Mux(last_col, brow + 1, brow)), base.eq(base + wpb)]
 
         def start_sweep():
             return goto_block(0, 0, 0) + [sweep_changed.eq(0), sweep_stuck.eq(0)]
@@ -265,7 +282,7 @@ class Control(wiring.Component):
                 with m.If(self.start):
                     m.next = "START"
                 with m.Elif(self.decide):
-                    m.next = "READ_E0"
+                    m.next = "READ_SETUP"
 
             with m.State("START"):
                 # Not counted: the run's cycle 0 is the first clear cycle.
@@ -307,13 +324,16 @@ class Control(wiring.Component):
             # -- a pass: p + 2 cycles; the cycle after an iteration decides ----------------
             with m.State("PASS"):
                 m.d.comb += counting.eq(1)
-                decide = (k == 0) & (its != 0) & ~clearing
+                decide = (k == decide_k) & (its != 0) & ~clearing
+                # After the I-th iteration the pass runs on only until the decision: it must
+                # not write (a stable block may write, it writes back what it holds).
+                last = (its == c.iters) & ~clearing
                 m.d.comb += [
                     node.bit.eq((k < p) & ~clearing),
                     node.first.eq(k == 0),
-                    node.write.eq(k >= 2),
+                    node.write.eq((k >= 2) & ~last),
                     bus.restart.eq(k == bus.precision + 1),
-                    node.latch.eq(decide),
+                    node.latch.eq((k == 0) & (its != 0) & ~clearing),
                     self.pass_start.eq((k == 0) & ~clearing),
                 ]
                 with m.If(k == bus.precision + 1):
@@ -411,15 +431,18 @@ class Control(wiring.Component):
                 with m.Elif(self.start):
                     m.next = "START"
                 with m.Elif(self.decide):
-                    m.next = "READ_E0"
+                    m.next = "READ_SETUP"
 
             # -- read-only pass over the robot's block (decision when stopped) ---------------
-            with m.State("READ_E0"):
-                m.d.comb += bus.enter.eq(1)
+            with m.State("READ_SETUP"):
+                # Not counted: the robot's block and its base into the registers.
                 m.d.sync += [reading.eq(1), k.eq(0), block.eq(self.robot_block),
                              brow.eq(self.robot_block // c.blocks[1]),
-                             bcol.eq(self.robot_block % c.blocks[1])]
-                m.d.comb += bus.base.eq(self.robot_block * wpb)
+                             bcol.eq(self.robot_block % c.blocks[1]),
+                             base.eq(bases[self.robot_block])]
+                m.next = "READ_E0"
+            with m.State("READ_E0"):
+                m.d.comb += bus.enter.eq(1)
                 m.next = "READ_E1"
             with m.State("READ_E1"):
                 m.d.comb += node.load_sat.eq(1)

@@ -54,7 +54,9 @@ class EventLayout(data.StructLayout):
     """An event as the control stores it: command and node location.
 
     Fields: ``kind`` (2 bits, :data:`EVENT_CODES`), ``block``, ``cluster`` (raster index in
-    the array) and ``bit`` (node in the cluster word).
+    the array), ``bit`` (node in the cluster word) and ``top``, the address of the block's
+    flag word ``block * (pmax + 1) + pmax``, computed where the event enters (the top) so
+    that no product lies on a path into the RAM addresses.
     """
 
     def __init__(self, config: HarmonicConfig):
@@ -64,6 +66,7 @@ class EventLayout(data.StructLayout):
             "block": range(max(2, config.n_blocks)),
             "cluster": range(max(2, config.n_clusters)),
             "bit": range(RAM_WIDTH),
+            "top": config.address_width,
         })
 
 
@@ -114,8 +117,10 @@ class EventEngine(wiring.Component):
         const = Signal()                         # the node's flags, as read before the change
         sat = Signal()
         word = Signal(range(wpb + 1))            # word offset of the read-modify-write
-        base = Signal(c.address_width)
-        m.d.comb += [base.eq(ev.block * wpb), ram.cluster.eq(ev.cluster)]
+        # Address of the next access, a register (Sat word, then base + word): the RAM
+        # address never comes out of an adder in the cycle it is used.
+        addr = Signal(c.address_width)
+        m.d.comb += ram.cluster.eq(ev.cluster)
         node_bit = ram.rdata.bit_select(ev.bit, 1)
 
         # -- the node's new bit in word `word` (the table of the module docstring) ---------
@@ -150,24 +155,25 @@ class EventEngine(wiring.Component):
                     # The flag word is read in the take cycle itself, from the event's port
                     # fields: that keeps the event at 3 + 2 * (pmax + 1) cycles.
                     m.d.comb += [self.ram_active.eq(1), ram.cluster.eq(self.event.cluster),
-                                 ram.addr.eq(self.event.block * wpb + c.flag_address)]
-                    m.d.sync += ev.eq(self.event)
+                                 ram.addr.eq(self.event.top)]
+                    m.d.sync += [ev.eq(self.event),
+                                 addr.eq(self.event.top - (c.flag_address - c.sat_address))]
                     m.next = "FLAG"
             with m.State("FLAG"):
-                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(base + c.sat_address)]
-                m.d.sync += const.eq(node_bit)
+                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(addr)]
+                m.d.sync += [const.eq(node_bit), addr.eq(ev.top - c.flag_address)]
                 m.next = "SAT"
             with m.State("SAT"):
                 m.d.comb += self.ram_active.eq(1)
                 m.d.sync += [sat.eq(node_bit), word.eq(0)]
                 m.next = "READ"
             with m.State("READ"):
-                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(base + word)]
+                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(addr)]
                 m.next = "WRITE"
             with m.State("WRITE"):
-                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(base + word),
+                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(addr),
                              ram.wdata.eq(new_word), ram.we.eq(1)]
-                m.d.sync += word.eq(word + 1)
+                m.d.sync += [word.eq(word + 1), addr.eq(addr + 1)]
                 with m.If(is_flag):
                     m.d.comb += self.done.eq(1)
                     m.next = "IDLE"

@@ -17,9 +17,9 @@ host/robot interface.
              | Border  |------------------+        window (robot node and its
              +---------+                           4 neighbours) -> Decision
 
-The robot's window is two registered multiplexer stages (rows, then columns) over the
-array's bits and the border nodes' bits, so the decision module sees the five streams two
-cycles after the nodes do.
+The robot's window (:mod:`hdl.window`) is three registered multiplexer stages (column band,
+row band, offsets) over the array's bits and the border nodes' bits, so the decision module
+sees the five streams ``WINDOW_LATENCY`` cycles after the nodes do.
 """
 
 from __future__ import annotations
@@ -36,12 +36,9 @@ from hdl.decision import Decision
 from hdl.host import HostBus, HostInterface
 from hdl.params import HarmonicConfig
 from hdl.position import Position
+from hdl.window import WINDOW_LATENCY, Window
 
 __all__ = ["HarmonicTop", "WINDOW_LATENCY"]
-
-#: Register stages between the nodes' bits and the decision module.
-WINDOW_LATENCY = 2
-
 
 class HarmonicTop(wiring.Component):
     """Top level of the harmonic-control design.
@@ -80,6 +77,7 @@ class HarmonicTop(wiring.Component):
         m.submodules.border = border = self.border
         m.submodules.control = ctl = self.control
         m.submodules.host = host = self.host
+        m.submodules.window = window = Window(c)
         m.submodules.decision = decision = Decision(c)
         m.submodules.robot_position = robot_pos = Position(c)
         m.submodules.event_position = event_pos = Position(c, fraction=0)
@@ -153,11 +151,16 @@ class HarmonicTop(wiring.Component):
         ev_inside = Signal()
         ev = Signal.like(ctl.event)
         lx, ly = event_pos.local_x, event_pos.local_y
+        # Flag-word address of every block: constants, so the event carries its address
+        # (no product between the FIFO and the RAMs).
+        tops = ValueArray(Const(b * c.words_per_block + c.flag_address, c.address_width)
+                          for b in range(max(2, c.n_blocks)))
         m.d.sync += [
             ev_valid.eq(host.event_xy_valid),
             ev_inside.eq(event_pos.inside),
             ev.kind.eq(host.event_kind),
             ev.block.eq(event_pos.block),
+            ev.top.eq(tops[event_pos.block]),
             ev.cluster.eq((ly // cr) * gc + lx // cc),
             ev.bit.eq((ly % cr) * cc + lx % cc),
         ]
@@ -171,42 +174,23 @@ class HarmonicTop(wiring.Component):
         ]
 
         # -- robot position, window and decision ---------------------------------------------
-        m.d.comb += [robot_pos.x.eq(host.robot_x), robot_pos.y.eq(host.robot_y),
-                     ctl.robot_block.eq(robot_pos.block)]
-        # Padded bit matrix: border nodes around the array's node bits.
-        zero = Const(0, 1)
-        padded = [[zero] + [border.north[x] for x in range(C)] + [zero]]
-        for y in range(R):
-            padded.append([border.west[y]] + [dp.bits[y * C + x] for x in range(C)]
-                          + [border.east[y]])
-        padded.append([zero] + [border.south[x] for x in range(C)] + [zero])
-        rows = [Cat(*row) for row in padded]
-        yp = Signal(range(R + 2))
-        xp = Signal(range(C + 2))
-        m.d.comb += [yp.eq(robot_pos.local_y + 1), xp.eq(robot_pos.local_x + 1)]
-        row_m, row_0, row_p = (Signal(C + 2, name=f"window_row_{n}") for n in ("n", "c", "s"))
-        xq = Signal.like(xp)
-        ym, ys = Signal.like(yp), Signal.like(yp)
-        m.d.comb += [ym.eq(yp - 1), ys.eq(yp + 1)]
-        m.d.sync += [
-            row_m.eq(ValueArray(rows)[ym]),
-            row_0.eq(ValueArray(rows)[yp]),
-            row_p.eq(ValueArray(rows)[ys]),
-            xq.eq(xp),
+        # The position module's outputs are registered: the window selects and the control
+        # take them from registers (the host reads the module itself).
+        m.d.comb += [robot_pos.x.eq(host.robot_x), robot_pos.y.eq(host.robot_y)]
+        rp_block, rp_x, rp_y, rp_inside = (Signal.like(getattr(robot_pos, f), name=f"robot_{f}")
+                                           for f in ("block", "local_x", "local_y", "inside"))
+        m.d.sync += [rp_block.eq(robot_pos.block), rp_x.eq(robot_pos.local_x),
+                     rp_y.eq(robot_pos.local_y), rp_inside.eq(robot_pos.inside)]
+        m.d.comb += ctl.robot_block.eq(rp_block)
+        m.d.comb += [
+            window.bits.eq(dp.bits),
+            window.north.eq(border.north), window.south.eq(border.south),
+            window.west.eq(border.west), window.east.eq(border.east),
+            window.x.eq(rp_x), window.y.eq(rp_y),
         ]
-        xw, xe = Signal.like(xp), Signal.like(xp)
-        m.d.comb += [xw.eq(xq - 1), xe.eq(xq + 1)]
-        h, e, n, w, s = (Signal(name=f"window_{d}") for d in "hensw")
-        m.d.sync += [
-            h.eq(row_0.bit_select(xq, 1)),
-            e.eq(row_0.bit_select(xe, 1)),
-            w.eq(row_0.bit_select(xw, 1)),
-            n.eq(row_m.bit_select(xq, 1)),
-            s.eq(row_p.bit_select(xq, 1)),
-        ]
+        # Registered: the block changes at least three cycles (E0 E1 E2) before a pass starts.
         here = Signal()
-        m.d.comb += here.eq(robot_pos.inside & (robot_pos.block == ctl.block_row * c.blocks[1]
-                                                + ctl.block_col))
+        m.d.sync += here.eq(rp_inside & (rp_block == ctl.block))
         start = Signal(WINDOW_LATENCY)
         m.d.sync += start.eq(Cat(ctl.pass_start & here, start[:-1]))
         decisions = Signal(8)
@@ -215,8 +199,8 @@ class HarmonicTop(wiring.Component):
         m.d.comb += [
             decision.start.eq(start[-1]),
             decision.precision.eq(ctl.precision),
-            decision.h.eq(h), decision.e.eq(e), decision.n.eq(n),
-            decision.w.eq(w), decision.s.eq(s),
+            decision.h.eq(window.h), decision.e.eq(window.e), decision.n.eq(window.n),
+            decision.w.eq(window.w), decision.s.eq(window.s),
             host.dir_valid.eq(decision.valid),
             host.dir_triangle.eq(decision.triangle),
             host.dir_dx.eq(decision.dx),
