@@ -200,10 +200,17 @@ class Control(wiring.Component):
         # OR tree shows the changed flags the nodes held in its cycle 0.
         decide_k = c.flag_latency
 
+        # The pass's precision and last cycle as registers: they change at least two cycles
+        # before a pass uses them (a block entry lies between), and comparing `k` with a
+        # register is shorter than with a sum.
+        pass_p = Signal(pw, init=c.pmax)
+        k_last = Signal.like(k, init=c.pmax + 1)
+        m.d.sync += [pass_p.eq(Mux(clearing, c.pmax, p)), k_last.eq(pass_p + 1)]
+
         m.d.comb += [
             bus.base.eq(base),
             self.block.eq(block),
-            bus.precision.eq(Mux(clearing, c.pmax, p)),
+            bus.precision.eq(pass_p),
             self.block_row.eq(brow),
             self.block_col.eq(bcol),
             self.status.eq(status),
@@ -332,11 +339,11 @@ class Control(wiring.Component):
                     node.bit.eq((k < p) & ~clearing),
                     node.first.eq(k == 0),
                     node.write.eq((k >= 2) & ~last),
-                    bus.restart.eq(k == bus.precision + 1),
+                    bus.restart.eq(k == k_last),
                     node.latch.eq((k == 0) & (its != 0) & ~clearing),
                     self.pass_start.eq((k == 0) & ~clearing),
                 ]
-                with m.If(k == bus.precision + 1):
+                with m.If(k == k_last):
                     m.d.sync += k.eq(0)
                     with m.If(clearing):
                         # Clear pass done: next block, or the first level.
@@ -453,7 +460,7 @@ class Control(wiring.Component):
             with m.State("READ_PASS"):
                 m.d.comb += [node.bit.eq(k < p), node.first.eq(k == 0),
                              self.pass_start.eq(k == 0)]
-                with m.If(k == p + 1):
+                with m.If(k == k_last):
                     m.d.sync += [k.eq(0), reading.eq(0)]
                     m.next = "STOPPED"
                 with m.Else():

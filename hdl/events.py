@@ -16,13 +16,16 @@ A cleared goal starts at the top so that the run falls from above, a cleared obs
 that it rises from below (the rule of SPEC section 2 needs the values on one side of their
 update). The Sat word is a value word (bit ``pmax - 1``), so a goal's Sat bit is set with it.
 
-Timing: ``HarmonicConfig.event_cycles()`` = 3 + 2 * (pmax + 1) cycles::
+Timing: ``HarmonicConfig.event_cycles()`` = 5 + 2 * (pmax + 1) cycles, t = 0 the take
+cycle. The RAM port's address, write strobe and data are registers, and the word read is
+registered before it is modified, so a read reaches the engine two cycles after its address
+and reads and writes interleave (reads in odd cycles, writes in even ones)::
 
-    take    (IDLE, ``take`` high) read the flag word
-    FLAG    read the Sat word; the flag word's bit arrives
-    SAT     the Sat word's bit arrives
-    READ    read word w, w = 0 .. pmax              \\ pmax + 1 times
-    WRITE   write word w with the node's bit set    /  (``done`` in the last, w = pmax)
+    t = 0            take: the event is latched
+    t = 1, 2         the RAM reads the flag word, the Sat word
+    t = 3, 4         it reads word 0; the flag bit, then the Sat bit arrive
+    t = 5 + 2w       it reads word w + 1; word w arrives and is modified
+    t = 6 + 2w       it writes word w (w = 0 .. pmax; ``done`` in the last, t = 6 + 2 pmax)
 
 Which events are taken, when, and where the run goes afterwards is the control's rule
 (:class:`hdl.control.Control`); the engine only applies the one event it is given.
@@ -116,14 +119,20 @@ class EventEngine(wiring.Component):
         ev = Signal(EventLayout(c))              # the event being applied
         const = Signal()                         # the node's flags, as read before the change
         sat = Signal()
-        word = Signal(range(wpb + 1))            # word offset of the read-modify-write
-        # Address of the next access, a register (Sat word, then base + word): the RAM
-        # address never comes out of an adder in the cycle it is used.
+        # What the RAM port sees comes from registers (set the cycle before), and what it
+        # returns is registered before it is used: no path runs from the RAM through the
+        # array's read multiplexer and back into every RAM in one cycle.
         addr = Signal(c.address_width)
-        m.d.comb += ram.cluster.eq(ev.cluster)
-        node_bit = ram.rdata.bit_select(ev.bit, 1)
+        we = Signal()
+        wdata = Signal(RAM_WIDTH)
+        rdata = Signal(RAM_WIDTH)                # the word read two cycles ago
+        m.d.sync += rdata.eq(ram.rdata)
+        m.d.comb += [ram.cluster.eq(ev.cluster), ram.addr.eq(addr), ram.we.eq(we),
+                     ram.wdata.eq(wdata)]
+        node_bit = rdata.bit_select(ev.bit, 1)
 
         # -- the node's new bit in word `word` (the table of the module docstring) ---------
+        word = Signal(range(wpb + 1))            # word offset of the next write
         kind = ev.kind
         applies = Signal()
         m.d.comb += applies.eq(
@@ -144,40 +153,36 @@ class EventEngine(wiring.Component):
                 m.d.comb += pattern.eq(0)
         mask = Const(1, RAM_WIDTH) << ev.bit
         new_word = Signal(RAM_WIDTH)
-        m.d.comb += new_word.eq(Mux(applies,
-                                    ram.rdata & ~mask | pattern.replicate(RAM_WIDTH) & mask,
-                                    ram.rdata))
+        m.d.comb += new_word.eq(Mux(applies, rdata & ~mask | pattern.replicate(RAM_WIDTH) & mask,
+                                    rdata))
 
-        # -- the read-modify-write sequence --------------------------------------------------
-        with m.FSM(name="event_engine") as fsm:
-            with m.State("IDLE"):
-                with m.If(self.take):
-                    # The flag word is read in the take cycle itself, from the event's port
-                    # fields: that keeps the event at 3 + 2 * (pmax + 1) cycles.
-                    m.d.comb += [self.ram_active.eq(1), ram.cluster.eq(self.event.cluster),
-                                 ram.addr.eq(self.event.top)]
-                    m.d.sync += [ev.eq(self.event),
-                                 addr.eq(self.event.top - (c.flag_address - c.sat_address))]
-                    m.next = "FLAG"
-            with m.State("FLAG"):
-                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(addr)]
-                m.d.sync += [const.eq(node_bit), addr.eq(ev.top - c.flag_address)]
-                m.next = "SAT"
-            with m.State("SAT"):
-                m.d.comb += self.ram_active.eq(1)
-                m.d.sync += [sat.eq(node_bit), word.eq(0)]
-                m.next = "READ"
-            with m.State("READ"):
-                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(addr)]
-                m.next = "WRITE"
-            with m.State("WRITE"):
-                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(addr),
-                             ram.wdata.eq(new_word), ram.we.eq(1)]
-                m.d.sync += [word.eq(word + 1), addr.eq(addr + 1)]
-                with m.If(is_flag):
-                    m.d.comb += self.done.eq(1)
-                    m.next = "IDLE"
-                with m.Else():
-                    m.next = "READ"
-        m.d.comb += self.busy.eq(~fsm.ongoing("IDLE"))
+        # -- the sequence (module docstring, Timing): cycle t of the event -----------------
+        t = Signal(range(self.config.event_cycles()))
+        last = self.config.event_cycles() - 1
+        busy = Signal()
+        m.d.sync += we.eq(0)
+        with m.If(~busy):
+            with m.If(self.take):
+                m.d.sync += [busy.eq(1), t.eq(1), ev.eq(self.event), addr.eq(self.event.top)]
+        with m.Else():
+            m.d.sync += t.eq(t + 1)
+            with m.If(t == 1):                   # the RAM reads the flag word
+                m.d.sync += addr.eq(ev.top - (c.flag_address - c.sat_address))
+            with m.Elif(t == 2):                 # ... the Sat word
+                m.d.sync += addr.eq(ev.top - c.flag_address)
+            with m.Elif(t == 3):                 # ... word 0; the flag word's bit is here
+                m.d.sync += [const.eq(node_bit), word.eq(0)]
+            with m.Elif(t == 4):                 # the Sat word's bit
+                m.d.sync += [sat.eq(node_bit), addr.eq(addr + 1)]
+            with m.Elif(t[0]):                   # odd t = 5 + 2w: word w is here, w + 1 read
+                m.d.sync += [wdata.eq(new_word), we.eq(1), addr.eq(addr - 1)]
+            with m.Else():                       # even t = 6 + 2w: the RAM writes word w
+                m.d.sync += [word.eq(word + 1), addr.eq(addr + 2)]
+            with m.If(t == last):
+                m.d.sync += busy.eq(0)
+        m.d.comb += [
+            self.busy.eq(busy),
+            self.done.eq(busy & (t == last)),
+            self.ram_active.eq(self.take & ~busy | busy),
+        ]
         return m

@@ -279,9 +279,10 @@ class HarmonicConfig:
         return self.n_blocks * (self.BLOCK_ENTER_CYCLES + self.pmax + 2)
 
     def event_cycles(self) -> int:
-        """Cycles to apply one goal/obstacle event: read the node's flag and Sat words, then
-        read-modify-write its ``pmax + 1`` words, two cycles each."""
-        return 3 + 2 * self.words_per_block
+        """Cycles to apply one goal/obstacle event: take it, read the node's flag and Sat
+        words, then read-modify-write its ``pmax + 1`` words, two cycles each, with reads
+        returning two cycles late (``hdl/events.py``, Timing)."""
+        return 5 + 2 * self.words_per_block
 
     # -- reporting ------------------------------------------------------------------------
     def as_dict(self) -> dict:
