@@ -148,7 +148,8 @@ def critical_path(report: dict) -> dict | None:
     """
     paths = report.get("critical_paths", [])
     # The clock's own register-to-register paths set fmax; paths from or to pins do not.
-    internal = [pth for pth in paths if pth.get("from") and pth.get("from") == pth.get("to")]
+    internal = [pth for pth in paths if str(pth.get("from", "")).startswith("posedge")
+                and pth.get("from") == pth.get("to")]
     best = None
     for path in internal or paths:
         steps = path.get("path", [])
@@ -162,7 +163,7 @@ def critical_path(report: dict) -> dict | None:
     logic = [st for st in steps if st.get("type") == "logic"]
     sources: list[str] = []
     for st in steps:
-        for src in st.get("sources", [])[:1]:
+        for src in st.get("sources", []):
             # Keep the project's own lines: the design is what a reader can change.
             short = src.split("/hdl/", 1)[-1] if "/hdl/" in src else None
             if short and f"hdl/{short}" not in sources:

@@ -11,6 +11,7 @@ from amaranth.lib.wiring import In, Out
 
 from gen import timing
 from gen.timing import ToolNotFoundError, estimate_fmax, find_tool
+from hdl.border import border_rams
 
 
 def tools_missing(family):
@@ -80,3 +81,38 @@ def test_bad_arguments(counter_v, tmp_path, capsys):
         estimate_fmax(tmp_path / "missing.v", "counter")
     assert timing.main([str(counter_v), "--top", "counter", "--seeds", "a,b"]) == 2
     assert "--seeds must be comma-separated integers" in capsys.readouterr().err
+
+
+def _step(kind, cell_from, cell_to, delay, sources=()):
+    return {"type": kind, "delay": delay, "from": {"cell": cell_from, "port": "Q"},
+            "to": {"cell": cell_to, "port": "DI"}, "sources": list(sources)}
+
+
+def test_critical_path_is_the_slowest_internal_path():
+    clk = "posedge $glbnet$clk$TRELLIS_IO_IN"
+    report = {"critical_paths": [
+        # A pin-to-register path is longer but does not set fmax.
+        {"from": "<async>", "to": clk, "path": [_step("routing", "pin", "r", 9.0)]},
+        {"from": clk, "to": clk, "path": [
+            _step("clk-to-q", "ctl_state", "ctl_state", 0.5),
+            _step("routing", "ctl_state", "lut_a", 1.0, ["/x/hdl/control.py:12", "/y/other.v:3"]),
+            _step("logic", "lut_a", "lut_a", 0.4),
+            _step("routing", "lut_a", "ram_addr", 2.0, ["/x/hdl/control.py:12",
+                                                        "/x/hdl/counters.py:80"]),
+            _step("setup", "ram_addr", "ram_addr", 0.1),
+        ]},
+        {"from": clk, "to": clk, "path": [_step("routing", "a", "b", 1.0)]},
+    ]}
+    cp = timing.critical_path(report)
+    assert (cp["start"], cp["end"]) == ("ctl_state.Q", "ram_addr.DI")
+    assert cp["delay_ns"] == 4.0 and cp["routing_ns"] == 3.0 and cp["logic_levels"] == 1
+    assert cp["sources"] == ["hdl/control.py:12", "hdl/counters.py:80"]
+    assert timing.critical_path({"critical_paths": []}) is None
+
+
+def test_design_sizes_fit_the_85f_rams():
+    # DP16KD of the LFE5U-85F: cluster RAMs plus border RAMs (hdl.border.border_rams).
+    for name, config in timing.DESIGN_SIZES.items():
+        assert config.n_clusters + border_rams(config) <= 208, name
+    with pytest.raises(ValueError, match="unknown design size huge"):
+        timing.design_timing(["huge"], "unused")
