@@ -116,3 +116,18 @@ def test_design_sizes_fit_the_85f_rams():
         assert config.n_clusters + border_rams(config) <= 208, name
     with pytest.raises(ValueError, match="unknown design size huge"):
         timing.design_timing(["huge"], "unused")
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(tools_missing("ecp5") is not None, reason=str(tools_missing("ecp5")))
+def test_whole_design_small_one_seed(tmp_path):
+    # What `make timing` does, one size and one seed (about 10 minutes): the whole top places
+    # and routes on the 85F and names its critical path.
+    results = timing.design_timing(["small"], tmp_path, seeds=(1,))
+    run = results["small"]["runs"][0]
+    assert run["fmax_mhz"] > 0 and set(run["clocks"]) == {"clk"}
+    cp = run["critical_path"]
+    assert cp["start"] and cp["end"] and cp["delay_ns"] > 0
+    assert results["small"]["utilization"]["DP16KD"]["used"] == (
+        timing.DESIGN_SIZES["small"].n_clusters + border_rams(timing.DESIGN_SIZES["small"]))
+    assert "| small |" in timing.design_table(results)
