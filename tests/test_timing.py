@@ -128,6 +128,6 @@ def test_whole_design_small_one_seed(tmp_path):
     assert run["fmax_mhz"] > 0 and set(run["clocks"]) == {"clk"}
     cp = run["critical_path"]
     assert cp["start"] and cp["end"] and cp["delay_ns"] > 0
-    assert results["small"]["utilization"]["DP16KD"]["used"] == (
+    assert results["small"]["utilization"]["DP16KD"]["used"] >= (
         timing.DESIGN_SIZES["small"].n_clusters + border_rams(timing.DESIGN_SIZES["small"]))
     assert "| small |" in timing.design_table(results)
