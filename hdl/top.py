@@ -145,8 +145,12 @@ class HarmonicTop(wiring.Component):
         m.d.comb += [host.levels[i].eq(ctl.levels[i]) for i in range(len(ctl.levels))]
         m.d.comb += host.n_levels.eq(ctl.n_levels)
 
-        # -- events: (x, y) -> (block, cluster, bit), one register stage, then the FIFO -----
-        m.d.comb += [event_pos.x.eq(host.event_x), event_pos.y.eq(host.event_y)]
+        # -- events: (x, y) registered, -> (block, cluster, bit) registered, then the FIFO ----
+        in_x, in_y = Signal.like(host.event_x), Signal.like(host.event_y)
+        in_kind, in_valid = Signal.like(host.event_kind), Signal()
+        m.d.sync += [in_x.eq(host.event_x), in_y.eq(host.event_y),
+                     in_kind.eq(host.event_kind), in_valid.eq(host.event_xy_valid)]
+        m.d.comb += [event_pos.x.eq(in_x), event_pos.y.eq(in_y)]
         ev_valid = Signal()
         ev_inside = Signal()
         ev = Signal.like(ctl.event)
@@ -155,14 +159,18 @@ class HarmonicTop(wiring.Component):
         # (no product between the FIFO and the RAMs).
         tops = ValueArray(Const(b * c.words_per_block + c.flag_address, c.address_width)
                           for b in range(max(2, c.n_blocks)))
+        # Cluster index and node bit: products by constants as tables too (Yosys would
+        # otherwise spend a DSP multiplier on each).
+        first_cluster = ValueArray(Const(i * gc, len(ev.cluster)) for i in range(max(2, gr)))
+        first_bit = ValueArray(Const(r * cc, len(ev.bit)) for r in range(max(2, cr)))
         m.d.sync += [
-            ev_valid.eq(host.event_xy_valid),
+            ev_valid.eq(in_valid),
             ev_inside.eq(event_pos.inside),
-            ev.kind.eq(host.event_kind),
+            ev.kind.eq(in_kind),
             ev.block.eq(event_pos.block),
             ev.top.eq(tops[event_pos.block]),
-            ev.cluster.eq((ly // cr) * gc + lx // cc),
-            ev.bit.eq((ly % cr) * cc + lx % cc),
+            ev.cluster.eq(first_cluster[ly // cr] + lx // cc),
+            ev.bit.eq(first_bit[ly % cr] + lx % cc),
         ]
         push = Signal()
         m.d.comb += [
