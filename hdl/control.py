@@ -72,7 +72,10 @@ class Control(wiring.Component):
     Members
     -------
     bus : Out(ControlBus)
-        Base, precision and strobes to the clusters and the border nodes.
+        Base, precision and strobes to the clusters and the border nodes, registered:
+        ``config.BUS_LATENCY`` cycle after the FSM state that issues them (so are
+        ``block_row``, ``block_col``, ``block``, ``border_write``, ``border_clear`` and
+        ``pass_start``).
     block_row, block_col : Out
         Raster position of the block on the bus (for the border nodes).
     block : Out
@@ -81,7 +84,8 @@ class Control(wiring.Component):
         Border RAMs: write the neighbours' slots in this pass; clear the own slot.
     changed, stuck : In(1)
         OR of the nodes' changed and stuck flags through the array's OR tree: what the nodes
-        held ``config.flag_latency`` cycles before.
+        held ``config.flag_latency`` cycles before (the nodes run ``BUS_LATENCY`` cycles
+        behind the FSM).
     ram : Out(ArrayHostLink)
         Word access to the cluster RAMs for events (the top gives it to the host when idle).
     ram_active : Out(1)
@@ -157,7 +161,16 @@ class Control(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         c = self.config
-        bus, node = self.bus, self.bus.node
+        # The FSM and the counters drive `pre`; the bus and every output that the datapath
+        # reads in step with it are registered once (BUS_LATENCY): the strobes leave the
+        # control from flip-flops, not from its next-state logic, before they fan out to
+        # every node and RAM.
+        pre = ControlBus(c).create(path=("pre",))
+        bus, node = pre, pre.node
+        for (_, _, out), (_, _, value) in zip(ControlBus(c).flatten(self.bus),
+                                              ControlBus(c).flatten(pre)):
+            m.d.sync += out.eq(value)
+        pass_start = Signal()
         pw, wpb = c.precision_width, c.words_per_block
 
         # -- schedule register file ------------------------------------------------------
@@ -198,7 +211,7 @@ class Control(wiring.Component):
                            for b in range(max(2, c.n_blocks)))
         # The decision cycle: cycle `flag_latency` of the pass after an iteration, when the
         # OR tree shows the changed flags the nodes held in its cycle 0.
-        decide_k = c.flag_latency
+        decide_k = c.BUS_LATENCY + c.flag_latency
 
         # The pass's precision and last cycle as registers: they change at least two cycles
         # before a pass uses them (a block entry lies between), and comparing `k` with a
@@ -209,10 +222,7 @@ class Control(wiring.Component):
 
         m.d.comb += [
             bus.base.eq(base),
-            self.block.eq(block),
             bus.precision.eq(pass_p),
-            self.block_row.eq(brow),
-            self.block_col.eq(bcol),
             self.status.eq(status),
             self.rising.eq(rising),
             self.stuck_any.eq(stuck_any),
@@ -222,8 +232,14 @@ class Control(wiring.Component):
             self.block_iterations.eq(block_iterations),
             self.sweeps.eq(sweeps),
             self.events.eq(events),
+        ]
+        m.d.sync += [
+            self.block.eq(block),
+            self.block_row.eq(brow),
+            self.block_col.eq(bcol),
             self.border_clear.eq(clearing),
             self.border_write.eq(~reading),
+            self.pass_start.eq(pass_start),
         ]
 
         counting = Signal()                      # this cycle counts in `cycles`
@@ -341,7 +357,7 @@ class Control(wiring.Component):
                     node.write.eq((k >= 2) & ~last),
                     bus.restart.eq(k == k_last),
                     node.latch.eq((k == 0) & (its != 0) & ~clearing),
-                    self.pass_start.eq((k == 0) & ~clearing),
+                    pass_start.eq((k == 0) & ~clearing),
                 ]
                 with m.If(k == k_last):
                     m.d.sync += k.eq(0)
@@ -459,7 +475,7 @@ class Control(wiring.Component):
                 m.next = "READ_PASS"
             with m.State("READ_PASS"):
                 m.d.comb += [node.bit.eq(k < p), node.first.eq(k == 0),
-                             self.pass_start.eq(k == 0)]
+                             pass_start.eq(k == 0)]
                 with m.If(k == k_last):
                     m.d.sync += [k.eq(0), reading.eq(0)]
                     m.next = "STOPPED"

@@ -127,8 +127,16 @@ class EventEngine(wiring.Component):
         wdata = Signal(RAM_WIDTH)
         rdata = Signal(RAM_WIDTH)                # the word read two cycles ago
         m.d.sync += rdata.eq(ram.rdata)
-        m.d.comb += [ram.cluster.eq(ev.cluster), ram.addr.eq(addr), ram.we.eq(we),
-                     ram.wdata.eq(wdata)]
+        # The port goes through as many more register stages as the control bus does
+        # (BUS_LATENCY), so the RAMs see the engine's accesses in the order the control
+        # issued them relative to the passes; the schedule below is shifted by as much.
+        port = (addr, we, wdata)
+        for i in range(c.BUS_LATENCY):
+            staged = tuple(Signal.like(sig, name=f"{sig.name}_stage_{i}") for sig in port)
+            m.d.sync += [a.eq(b) for a, b in zip(staged, port)]
+            port = staged
+        m.d.comb += [ram.cluster.eq(ev.cluster), ram.addr.eq(port[0]), ram.we.eq(port[1]),
+                     ram.wdata.eq(port[2])]
         node_bit = rdata.bit_select(ev.bit, 1)
 
         # -- the node's new bit in word `word` (the table of the module docstring) ---------
@@ -152,32 +160,47 @@ class EventEngine(wiring.Component):
             with m.Case(EVENT_CODES["clear_obstacle"]):
                 m.d.comb += pattern.eq(0)
         mask = Const(1, RAM_WIDTH) << ev.bit
-        new_word = Signal(RAM_WIDTH)
-        m.d.comb += new_word.eq(Mux(applies, rdata & ~mask | pattern.replicate(RAM_WIDTH) & mask,
-                                    rdata))
 
         # -- the sequence (module docstring, Timing): cycle t of the event -----------------
+        # The RAM sees at t + 1 + d what is set at t. Reads are set at even t, writes at odd
+        # t, so they never meet at the port; a word read at t_r is back (registered) at
+        # t_r + 3 + d, and its write is set at the next odd cycle, `hold` cycles later.
+        d = c.BUS_LATENCY
+        hold = 2 * (-(-d // 2)) - d
+        first_write = 5 + d + hold
+        held = rdata
+        for i in range(hold):
+            later = Signal.like(held, name=f"rdata_hold_{i}")
+            m.d.sync += later.eq(held)
+            held = later
+        new_word = Signal(RAM_WIDTH)
+        m.d.comb += new_word.eq(Mux(applies, held & ~mask | pattern.replicate(RAM_WIDTH) & mask,
+                                    held))
         t = Signal(range(self.config.event_cycles()))
         last = self.config.event_cycles() - 1
         busy = Signal()
+        rnext = Signal(c.address_width)          # next word to read
+        wnext = Signal(c.address_width)          # next word to write
         m.d.sync += we.eq(0)
         with m.If(~busy):
             with m.If(self.take):
                 m.d.sync += [busy.eq(1), t.eq(1), ev.eq(self.event), addr.eq(self.event.top)]
         with m.Else():
             m.d.sync += t.eq(t + 1)
-            with m.If(t == 1):                   # the RAM reads the flag word
+            with m.If(t == 1):                   # the Sat word next
                 m.d.sync += addr.eq(ev.top - (c.flag_address - c.sat_address))
-            with m.Elif(t == 2):                 # ... the Sat word
-                m.d.sync += addr.eq(ev.top - c.flag_address)
-            with m.Elif(t == 3):                 # ... word 0; the flag word's bit is here
-                m.d.sync += [const.eq(node_bit), word.eq(0)]
-            with m.Elif(t == 4):                 # the Sat word's bit
-                m.d.sync += [sat.eq(node_bit), addr.eq(addr + 1)]
-            with m.Elif(t[0]):                   # odd t = 5 + 2w: word w is here, w + 1 read
-                m.d.sync += [wdata.eq(new_word), we.eq(1), addr.eq(addr - 1)]
-            with m.Else():                       # even t = 6 + 2w: the RAM writes word w
-                m.d.sync += [word.eq(word + 1), addr.eq(addr + 2)]
+            with m.Elif(t == 2):                 # then word 0
+                base = ev.top - c.flag_address
+                m.d.sync += [addr.eq(base), rnext.eq(base + 1), wnext.eq(base), word.eq(0)]
+            with m.Elif(~t[0]):                  # even t >= 4: read the next word
+                m.d.sync += [addr.eq(rnext), rnext.eq(rnext + 1)]
+            with m.Elif(t >= first_write):       # odd t: write word `word`, read 2d + ... ago
+                m.d.sync += [addr.eq(wnext), wnext.eq(wnext + 1), we.eq(1),
+                             wdata.eq(new_word), word.eq(word + 1)]
+            with m.If(t == 3 + d):               # the flag word's bit is back
+                m.d.sync += const.eq(node_bit)
+            with m.If(t == 4 + d):               # the Sat word's bit
+                m.d.sync += sat.eq(node_bit)
             with m.If(t == last):
                 m.d.sync += busy.eq(0)
         m.d.comb += [

@@ -243,6 +243,10 @@ class HarmonicConfig:
 
     #: Cycles to enter a block: Sat word, flag word, first read address (E0 E1 E2).
     BLOCK_ENTER_CYCLES = 3
+    #: Register stages between the control's FSM and the control bus (and the event
+    #: engine's RAM port) that reach every node and RAM: the datapath runs this many cycles
+    #: behind the FSM, and its flags come back as much later.
+    BUS_LATENCY = 1
 
     @property
     def flag_latency(self) -> int:
@@ -258,9 +262,10 @@ class HarmonicConfig:
     def block_decide_cycles(self) -> int:
         """Cycles after a visit's last iteration: the nodes' changed flags are complete in the
         first, and reach the control through the OR tree ``flag_latency`` cycles later, when
-        it decides. The next iteration runs meanwhile (it is only cut short when the visit
-        ends), so only a visit's last iteration pays for the tree."""
-        return 1 + self.flag_latency
+        it decides, the bus's register stage (BUS_LATENCY) included. The next iteration runs
+        meanwhile (it is only cut short when the visit ends), so only a visit's last
+        iteration pays for the pipeline."""
+        return 1 + self.BUS_LATENCY + self.flag_latency
     #: Cycles at the end of a sweep (converged? stuck? next level?).
     SWEEP_END_CYCLES = 1
     #: Cycles to change precision level.
@@ -281,8 +286,9 @@ class HarmonicConfig:
     def event_cycles(self) -> int:
         """Cycles to apply one goal/obstacle event: take it, read the node's flag and Sat
         words, then read-modify-write its ``pmax + 1`` words, two cycles each, with reads
-        returning two cycles late (``hdl/events.py``, Timing)."""
-        return 5 + 2 * self.words_per_block
+        returning two cycles late, behind the bus's register stage (``hdl/events.py``)."""
+        d = self.BUS_LATENCY
+        return 5 + d + 2 * (-(-d // 2)) + 2 * self.words_per_block
 
     # -- reporting ------------------------------------------------------------------------
     def as_dict(self) -> dict:

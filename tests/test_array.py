@@ -233,8 +233,10 @@ def test_cycles_per_iteration_and_entry():
     assert sweep_gaps == {config.block_decide_cycles + config.SWEEP_END_CYCLES
                           + config.BLOCK_ENTER_CYCLES + p + 2}
     # The first decision: after the clear pass, the level cycle, the entry, one iteration;
-    # measured from START, and as the cycle counter reads it.
-    first = (config.clear_cycles() + config.LEVEL_CYCLES + config.BLOCK_ENTER_CYCLES + p + 2)
+    # measured from START, and as the cycle counter reads it; the bus's strobe leaves the
+    # control BUS_LATENCY cycles after its FSM issues it.
+    first = (config.clear_cycles() + config.LEVEL_CYCLES + config.BLOCK_ENTER_CYCLES + p + 2
+             + config.BUS_LATENCY)
     assert (ends[0][0], ends[0][2]) == (1 + first, first)
 
 
