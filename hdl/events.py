@@ -16,16 +16,15 @@ A cleared goal starts at the top so that the run falls from above, a cleared obs
 that it rises from below (the rule of SPEC section 2 needs the values on one side of their
 update). The Sat word is a value word (bit ``pmax - 1``), so a goal's Sat bit is set with it.
 
-Timing: ``HarmonicConfig.event_cycles()`` = 5 + 2 * (pmax + 1) cycles, t = 0 the take
-cycle. The RAM port's address, write strobe and data are registers, and the word read is
-registered before it is modified, so a read reaches the engine two cycles after its address
-and reads and writes interleave (reads in odd cycles, writes in even ones)::
-
-    t = 0            take: the event is latched
-    t = 1, 2         the RAM reads the flag word, the Sat word
-    t = 3, 4         it reads word 0; the flag bit, then the Sat bit arrive
-    t = 5 + 2w       it reads word w + 1; word w arrives and is modified
-    t = 6 + 2w       it writes word w (w = 0 .. pmax; ``done`` in the last, t = 6 + 2 pmax)
+Timing: ``HarmonicConfig.event_cycles()`` cycles, t = 0 the take cycle. The RAM port's
+address, write strobe and data are registers, staged ``BUS_LATENCY`` times more like the
+control bus, and the word read is registered before it is modified: what the engine sets in
+cycle t reaches the RAM in t + 1 + d (d = ``BUS_LATENCY``) and a word read comes back in
+t + 3 + d. Reads are set in even cycles (the flag word at t = 0, the Sat word at 1, word w
+at 2 + 2w), writes in odd ones (word w at 5 + d + hold + 2w, ``hold`` making it odd), so they
+never meet at the port; ``done`` is high when the RAM writes the flag word (w = pmax), in the
+last cycle. With d = 1: 8 + 2 * (pmax + 1) cycles (3 + 2 * (pmax + 1) before the port was
+registered).
 
 Which events are taken, when, and where the run goes afterwards is the control's rule
 (:class:`hdl.control.Control`); the engine only applies the one event it is given.
