@@ -20,8 +20,8 @@ Timing: ``HarmonicConfig.event_cycles()`` cycles, t = 0 the take cycle. The RAM 
 address, write strobe and data are registers, staged ``BUS_LATENCY`` times more like the
 control bus, and the word read is registered before it is modified: what the engine sets in
 cycle t reaches the RAM in t + 1 + d (d = ``BUS_LATENCY``) and a word read comes back in
-t + 3 + d. Reads are set in even cycles (the flag word at t = 0, the Sat word at 1, word w
-at 2 + 2w), writes in odd ones (word w at 5 + d + hold + 2w, ``hold`` making it odd), so they
+t + 3 + d. The flag and Sat words are read first (set at t = 0, 1), then word w is read
+(set at 2 + 2w, even) and written (set at 5 + d + hold + 2w, odd, ``hold`` in 0, 1), so they
 never meet at the port; ``done`` is high when the RAM writes the flag word (w = pmax), in the
 last cycle. With d = 1: 8 + 2 * (pmax + 1) cycles (3 + 2 * (pmax + 1) before the port was
 registered).
