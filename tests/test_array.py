@@ -167,8 +167,8 @@ def rtl_run(config, case, *, max_cycles=2_000_000):
 
 # -- tests ------------------------------------------------------------------------------------
 FAST = [("room", 8), ("maze", 8), ("random", 16), ("corner", 12), ("edge", 8), ("rooms", 10),
-        ("maze", 32), ("random", 64), ("maze", 128)]
-SLOW = [("room", 32), ("random", 128), ("edge", 128), ("corner", 64)]
+        ("maze", 32)]
+SLOW = [("room", 32), ("random", 64), ("maze", 128), ("random", 128), ("edge", 128), ("corner", 64)]
 
 
 def _check(config, name):

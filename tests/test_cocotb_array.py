@@ -69,7 +69,7 @@ def run_bench(tmp_path, name, p, *, pmax=128, iters=6, per_iteration=True):
     assert (tests, fails) == (1, 0), f"cocotb: {fails} of {tests} failed, see {build}"
 
 
-CASES = [("maze", 8), ("random", 32), ("maze", 128)]
+CASES = [("maze", 8), ("random", 32)]  # p = 128 in the slow set
 
 
 @pytest.mark.parametrize("name,p", CASES, ids=[f"{n}-p{p}" for n, p in CASES])
@@ -78,5 +78,6 @@ def test_cocotb_array(tmp_path, name, p):
 
 
 @pytest.mark.slow
-def test_cocotb_array_room_p128(tmp_path):
-    run_bench(tmp_path, "room", 128)
+@pytest.mark.parametrize("name", ["room", "maze"])
+def test_cocotb_array_p128(tmp_path, name):
+    run_bench(tmp_path, name, 128)

@@ -12,7 +12,12 @@ from sim.golden import bignum
 from sim.maps import generators
 from sim.hardware.amaranth_host import amaranth_session
 
-SMALL = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(2, 2), pmax=24,
+# One cluster in 2x2 blocks keeps the Amaranth runs short; LARGE (four clusters) is the slow twin.
+SMALL = HarmonicConfig(array=(3, 6), cluster=(3, 6), blocks=(2, 2), pmax=24,
+                       schedule=(8, 16, 24), iters=3)
+NARROW = HarmonicConfig(array=(3, 6), cluster=(3, 6), blocks=(2, 2), pmax=12,
+                        schedule=(6, 12), iters=3)   # too few bits for its map: incomplete
+LARGE = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(2, 2), pmax=24,
                        schedule=(8, 16, 24), iters=3)
 
 
@@ -72,18 +77,22 @@ def _same(rtl, model, r):
     assert np.array_equal(rtl["flags"], model.const)
 
 
-def test_top_runs_four_blocks_to_completion_like_the_golden_model():
-    problem = _problem(SMALL)
-    rtl = rtl_run(SMALL, problem)
-    model, r = golden_run(SMALL, problem)
+@pytest.mark.parametrize("config", [SMALL, pytest.param(LARGE, marks=pytest.mark.slow)],
+                         ids=["3x6", "6x12"])
+def test_top_runs_four_blocks_to_completion_like_the_golden_model(config):
+    problem = _problem(config)
+    rtl = rtl_run(config, problem)
+    model, r = golden_run(config, problem)
     assert r.status == "complete" and r.precision == 24
     _same(rtl, model, r)
 
 
-def test_top_reports_incomplete_like_the_golden_model():
-    problem = _problem(SMALL, seed=2, middle=False)
-    rtl = rtl_run(SMALL, problem)
-    model, r = golden_run(SMALL, problem)
+@pytest.mark.parametrize("config", [NARROW, pytest.param(LARGE, marks=pytest.mark.slow)],
+                         ids=["3x6", "6x12"])
+def test_top_reports_incomplete_like_the_golden_model(config):
+    problem = _problem(config, seed=2, middle=False)
+    rtl = rtl_run(config, problem)
+    model, r = golden_run(config, problem)
     assert r.status == "incomplete"
     _same(rtl, model, r)
 
