@@ -1,0 +1,449 @@
+"""The exact update at compiled speed: a block visit in one call, two interchangeable kernels.
+
+A *kernel* runs the iterations of one block visit (SPEC section 2: the Jacobi update of the
+block's free nodes from its values and its border, constants kept, up to ``I`` iterations with
+early stop, the stuck count of the first iteration, the edges written to the neighbours'
+borders) and plain Jacobi on a whole grid. Two kernels compute the same thing:
+
+- ``"numpy"``, the reference: whole-array :mod:`sim.golden.bignum` operations, one Python
+  step per iteration (:mod:`sim.golden.update`);
+- ``"numba"``, the fast path: the same digits (32-bit digits in ``uint64`` lanes, least
+  significant first, ``(digits, rows, cols)``) in loops compiled by numba, every iteration
+  of a visit in one call, the carries rippled digit by digit per row (LSB first, as the
+  hardware's serial adder) so that no temporary grid is made. Compiled code is cached on
+  disk (``cache=True``), so only the first run on a machine pays the compile time.
+
+The tests run both on the same problems and assert equality (``tests/test_kernel.py``).
+``HARMONIC_KERNEL=numpy`` selects the reference everywhere; :func:`get` by name.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numba
+import numpy as np
+
+import sim.golden.bignum as bignum
+from sim.golden.update import const_value, stuck, update
+from sim.golden.update import jacobi as _jacobi_reference
+
+__all__ = ["KERNELS", "DEFAULT_KERNEL", "Kernel", "NumpyKernel", "NumbaKernel", "get",
+           "warm_up"]
+
+_MASK = np.uint64((1 << bignum.DIGIT_BITS) - 1)
+_SHIFT = np.uint64(bignum.DIGIT_BITS)
+_LOW2 = np.uint64(3)
+_TWO = np.uint64(2)
+_UP = np.uint64(bignum.DIGIT_BITS - 2)
+_ZERO = np.uint64(0)
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+def _top_digit(precision: int) -> np.uint64:
+    """Most significant digit of ``2**precision - 1`` (a goal)."""
+    top = precision - bignum.DIGIT_BITS * (bignum.n_digits(precision) - 1)
+    return np.uint64((1 << top) - 1)
+
+
+# -- compiled loops -------------------------------------------------------------------------
+# Rows of the padded grid are walked one at a time: for every digit, LSB first, the four
+# neighbours' digits and a carry per column are summed; output digit d-1 is complete once
+# digit d's two low bits are known (the divide by 4), as in the node's serial adder.
+@numba.njit(cache=True, nogil=True)
+def _iteration(src, dst, cmask, smask, top):  # pragma: no cover - compiled
+    """One Jacobi iteration of the interior of padded ``src`` into ``dst``; returns changed.
+
+    ``cmask``/``smask`` are all-ones words where a node is constant/a goal, ``top`` the top
+    digit of a goal's value.
+    """
+    L, R2, C2 = src.shape
+    C = C2 - 2
+    carry = np.empty(C, np.uint64)
+    low = np.empty(C, np.uint64)
+    diff = _ZERO
+    for i in range(R2 - 2):
+        cm = cmask[i]
+        sm = smask[i]
+        n, c, s = src[0, i], src[0, i + 1], src[0, i + 2]
+        for j in range(C):
+            t = n[j + 1] + s[j + 1] + c[j] + c[j + 2]
+            carry[j] = t >> _SHIFT
+            low[j] = t & _MASK
+        for d in range(1, L):
+            n, c, s = src[d, i], src[d, i + 1], src[d, i + 2]
+            old, out = src[d - 1, i + 1], dst[d - 1, i + 1]
+            for j in range(C):
+                t = n[j + 1] + s[j + 1] + c[j] + c[j + 2] + carry[j]
+                lo = t & _MASK
+                carry[j] = t >> _SHIFT
+                v = (low[j] >> _TWO) | ((lo & _LOW2) << _UP)
+                v = (v & ~cm[j]) | (sm[j] & _MASK)
+                diff |= v ^ old[j + 1]
+                out[j + 1] = v
+                low[j] = lo
+        old, out = src[L - 1, i + 1], dst[L - 1, i + 1]
+        for j in range(C):
+            v = (low[j] >> _TWO) | ((carry[j] & _LOW2) << _UP)
+            v = (v & ~cm[j]) | (sm[j] & top)
+            diff |= v ^ old[j + 1]
+            out[j + 1] = v
+    return diff != _ZERO
+
+
+@numba.njit(cache=True, nogil=True)
+def _stuck_rows(src, cmask, count_only, mask):  # pragma: no cover - compiled
+    """Stuck nodes of the interior of padded ``src``: free, no strictly greater neighbour.
+
+    The four comparisons run LSB first (a higher digit that differs overrides), as the
+    hardware's serial comparator. Fills ``mask`` unless ``count_only``; returns the count.
+    """
+    L, R2, C2 = src.shape
+    C = C2 - 2
+    gn = np.empty(C, np.bool_)
+    gs = np.empty(C, np.bool_)
+    ge = np.empty(C, np.bool_)
+    gw = np.empty(C, np.bool_)
+    total = 0
+    for i in range(R2 - 2):
+        gn[:] = False
+        gs[:] = False
+        ge[:] = False
+        gw[:] = False
+        for d in range(L):
+            n, c, s = src[d, i], src[d, i + 1], src[d, i + 2]
+            for j in range(C):
+                x = c[j + 1]
+                a = n[j + 1]
+                gn[j] = (a > x) | ((a == x) & gn[j])
+                a = s[j + 1]
+                gs[j] = (a > x) | ((a == x) & gs[j])
+                a = c[j + 2]
+                ge[j] = (a > x) | ((a == x) & ge[j])
+                a = c[j]
+                gw[j] = (a > x) | ((a == x) & gw[j])
+        cm = cmask[i]
+        for j in range(C):
+            st = cm[j] == _ZERO and not (gn[j] or gs[j] or ge[j] or gw[j])
+            total += st
+            if not count_only:
+                mask[i, j] = st
+    return total
+
+
+@numba.njit(cache=True, nogil=True)
+def _iterate(a, b, cmask, smask, top, iters):  # pragma: no cover - compiled
+    """Up to ``iters`` iterations between padded buffers ``a`` and ``b`` (same halo), stopping
+    after the first that changes nothing.
+
+    Returns ``(iterations, first_changed, result_in_b)``.
+    """
+    first = False
+    it = 0
+    in_b = False
+    while it < iters:
+        if in_b:
+            changed = _iteration(b, a, cmask, smask, top)
+        else:
+            changed = _iteration(a, b, cmask, smask, top)
+        in_b = not in_b
+        it += 1
+        if it == 1:
+            first = changed
+        if not changed:
+            break
+    return it, first, in_b
+
+
+@numba.njit(cache=True, nogil=True)
+def _masks(const, sat, r0, c0, rows, cols, cmask, smask):  # pragma: no cover - compiled
+    """All-ones words where the block's nodes are constant / goals."""
+    for i in range(rows):
+        for j in range(cols):
+            cmask[i, j] = _ALL if const[r0 + i, c0 + j] else _ZERO
+            smask[i, j] = _ALL if sat[r0 + i, c0 + j] else _ZERO
+
+
+@numba.njit(cache=True, nogil=True)
+def _visit(values, north, south, west, east, const, sat, bi, bj, rows, cols, iters, top,
+           a, b, cmask, smask):  # pragma: no cover - compiled
+    """A whole block visit: gather block and border, iterate, scatter values and edges.
+
+    Returns ``(iterations, first_changed, stuck_count)``; the stuck count is that of the
+    first iteration's input, as the control unit sums it.
+    """
+    L = values.shape[0]
+    nbr, nbc = north.shape[1], north.shape[2]
+    r0, c0 = bi * rows, bj * cols
+    _masks(const, sat, r0, c0, rows, cols, cmask, smask)
+    for d in range(L):
+        for k in (0, rows + 1):
+            for j in range(cols + 2):
+                a[d, k, j] = _ZERO
+                b[d, k, j] = _ZERO
+        for j in range(cols):
+            a[d, 0, j + 1] = north[d, bi, bj, j]
+            a[d, rows + 1, j + 1] = south[d, bi, bj, j]
+            b[d, 0, j + 1] = north[d, bi, bj, j]
+            b[d, rows + 1, j + 1] = south[d, bi, bj, j]
+        for i in range(rows):
+            a[d, i + 1, 0] = west[d, bi, bj, i]
+            a[d, i + 1, cols + 1] = east[d, bi, bj, i]
+            b[d, i + 1, 0] = west[d, bi, bj, i]
+            b[d, i + 1, cols + 1] = east[d, bi, bj, i]
+            for j in range(cols):
+                a[d, i + 1, j + 1] = values[d, r0 + i, c0 + j]
+    dummy = np.empty((0, 0), np.bool_)
+    n_stuck = _stuck_rows(a, cmask, True, dummy)
+    it, first, in_b = _iterate(a, b, cmask, smask, top, iters)
+    res = b if in_b else a
+    for d in range(L):
+        for i in range(rows):
+            for j in range(cols):
+                values[d, r0 + i, c0 + j] = res[d, i + 1, j + 1]
+        # Long-range links: this block's edges go to the opposite borders of its neighbours.
+        if bi + 1 < nbr:
+            for j in range(cols):
+                north[d, bi + 1, bj, j] = res[d, rows, j + 1]
+        if bi > 0:
+            for j in range(cols):
+                south[d, bi - 1, bj, j] = res[d, 1, j + 1]
+        if bj + 1 < nbc:
+            for i in range(rows):
+                west[d, bi, bj + 1, i] = res[d, i + 1, cols]
+        if bj > 0:
+            for i in range(rows):
+                east[d, bi, bj - 1, i] = res[d, i + 1, 1]
+    return it, first, n_stuck
+
+
+# -- the two kernels ------------------------------------------------------------------------
+class Kernel:
+    """What the golden model asks of a kernel; both implementations compute the same."""
+
+    name = ""
+
+    def visit(self, values, north, south, west, east, const, sat, bi: int, bj: int,
+              shape, iters: int, precision: int):
+        """One block visit, in place.
+
+        Parameters
+        ----------
+        values : ndarray of uint64
+            Digits of the whole environment, ``(digits, rows, cols)``; the block's part is
+            replaced by its values after the visit.
+        north, south, west, east : ndarray of uint64
+            Border storage, ``(digits, block rows, block cols, edge)``: what every block sees
+            beyond its edges; this block's edges are written into its neighbours' slots.
+        const, sat : ndarray of bool
+            Constant flag and Sat (goal) bit of every node of the environment.
+        bi, bj : int
+            The block's row and column.
+        shape : (int, int)
+            Rows and columns of a block (the array).
+        iters : int
+            Iterations ``I`` of a visit at most (it ends early at one that changes nothing).
+        precision : int
+            Bits of the values.
+
+        Returns
+        -------
+        iterations : int
+        first_changed : bool
+            Whether the visit's first iteration changed a node (the sweep's Early flag).
+        stuck : int
+            Stuck nodes of the block on the first iteration's input.
+        """
+        raise NotImplementedError
+
+    def update(self, grid, const, sat, precision: int) -> np.ndarray:
+        """One Jacobi iteration of the interior of a padded ``grid`` (halo included):
+        the interior's new digits."""
+        raise NotImplementedError
+
+    def stuck(self, grid, const) -> np.ndarray:
+        """Stuck nodes of the interior of a padded ``grid``."""
+        raise NotImplementedError
+
+    def jacobi(self, const, sat, precision: int, *, start=None,
+               max_iterations: int | None = None):
+        """Plain Jacobi on the whole grid (outside = obstacle) until nothing changes.
+
+        Returns ``(values, iterations)`` as :func:`sim.golden.update.jacobi`.
+        """
+        raise NotImplementedError
+
+    def stuck_mask(self, values, const, precision: int) -> np.ndarray:
+        """Stuck nodes of a whole grid given as digits (outside = obstacle)."""
+        return self.stuck(np.pad(values, ((0, 0), (1, 1), (1, 1))), const)
+
+
+class NumpyKernel(Kernel):
+    """The reference: whole-array numpy (:mod:`sim.golden.update`), a Python step per
+    iteration."""
+
+    name = "numpy"
+
+    def visit(self, values, north, south, west, east, const, sat, bi, bj, shape, iters,
+              precision):
+        rows, cols = shape
+        nbr, nbc = north.shape[1:3]
+        rs, cs = slice(bi * rows, (bi + 1) * rows), slice(bj * cols, (bj + 1) * cols)
+        const, sat = const[rs, cs], sat[rs, cs]
+        cv = const_value(sat, precision)
+        L = values.shape[0]
+        padded = np.zeros((L, rows + 2, cols + 2), dtype=np.uint64)
+        padded[:, 0, 1:-1] = north[:, bi, bj]
+        padded[:, -1, 1:-1] = south[:, bi, bj]
+        padded[:, 1:-1, 0] = west[:, bi, bj]
+        padded[:, 1:-1, -1] = east[:, bi, bj]
+        padded[:, 1:-1, 1:-1] = values[:, rs, cs]
+        first_changed, n_stuck = False, 0
+        for it in range(iters):
+            new = update(padded, const, cv, precision)
+            changed = bool((~bignum.equal(new, padded[:, 1:-1, 1:-1])).any())
+            if it == 0:
+                first_changed = changed
+                n_stuck = int(stuck(padded, const).sum())
+            padded[:, 1:-1, 1:-1] = new
+            if not changed:
+                break
+        block = padded[:, 1:-1, 1:-1]
+        values[:, rs, cs] = block
+        if bi + 1 < nbr:
+            north[:, bi + 1, bj] = block[:, -1, :]
+        if bi > 0:
+            south[:, bi - 1, bj] = block[:, 0, :]
+        if bj + 1 < nbc:
+            west[:, bi, bj + 1] = block[:, :, -1]
+        if bj > 0:
+            east[:, bi, bj - 1] = block[:, :, 0]
+        return it + 1, first_changed, n_stuck
+
+    def update(self, grid, const, sat, precision):
+        return update(grid, const, const_value(sat, precision), precision)
+
+    def stuck(self, grid, const):
+        return stuck(grid, const)
+
+    def jacobi(self, const, sat, precision, *, start=None, max_iterations=None):
+        return jacobi_numpy(const, sat, precision, start=start, max_iterations=max_iterations)
+
+
+def _masks_of(const, sat):
+    """All-ones words where nodes are constant / goals (uint64 grids)."""
+    return (np.where(const, _ALL, _ZERO).astype(np.uint64),
+            np.where(sat, _ALL, _ZERO).astype(np.uint64))
+
+
+class NumbaKernel(Kernel):
+    """The fast path: the loops of this module compiled by numba, one call per visit.
+
+    Keeps one pair of work buffers (the shape of the last visit's padded block), so a run
+    allocates them once.
+    """
+
+    name = "numba"
+
+    def __init__(self):
+        self._work_key = None
+        self._work = None
+
+    def _buffers(self, L: int, rows: int, cols: int):
+        key = (L, rows, cols)
+        if self._work_key != key:
+            self._work = None  # let the old pair go before the new one is made
+            self._work = (np.empty((L, rows + 2, cols + 2), np.uint64),
+                          np.empty((L, rows + 2, cols + 2), np.uint64),
+                          np.empty((rows, cols), np.uint64), np.empty((rows, cols), np.uint64))
+            self._work_key = key
+        return self._work
+
+    def visit(self, values, north, south, west, east, const, sat, bi, bj, shape, iters,
+              precision):
+        arrays = (values, north, south, west, east)
+        work = [a if a.flags.c_contiguous and a.dtype == np.uint64
+                else np.ascontiguousarray(a, dtype=np.uint64) for a in arrays]
+        rows, cols = shape
+        a, b, cmask, smask = self._buffers(values.shape[0], rows, cols)
+        it, first, n_stuck = _visit(*work, np.ascontiguousarray(const, dtype=np.bool_),
+                                    np.ascontiguousarray(sat, dtype=np.bool_), bi, bj, rows,
+                                    cols, iters, _top_digit(precision), a, b, cmask, smask)
+        for orig, w in zip(arrays, work):
+            if w is not orig:
+                orig[...] = w
+        return int(it), bool(first), int(n_stuck)
+
+    def update(self, grid, const, sat, precision):
+        src = np.ascontiguousarray(grid, dtype=np.uint64)
+        dst = src.copy()
+        cmask, smask = _masks_of(const, sat)
+        _iteration(src, dst, cmask, smask, _top_digit(precision))
+        return dst[:, 1:-1, 1:-1].copy()
+
+    def stuck(self, grid, const):
+        src = np.ascontiguousarray(grid, dtype=np.uint64)
+        cmask, _ = _masks_of(const, const)
+        mask = np.zeros(const.shape, np.bool_)
+        _stuck_rows(src, cmask, False, mask)
+        return mask
+
+    def jacobi(self, const, sat, precision, *, start=None, max_iterations=None):
+        const = np.asarray(const, dtype=bool)
+        sat = np.asarray(sat, dtype=bool)
+        cv = const_value(sat, precision)
+        v = np.where(const[None], cv, 0).astype(np.uint64) if start is None else start
+        L, (rows, cols) = v.shape[0], const.shape
+        a = np.zeros((L, rows + 2, cols + 2), np.uint64)
+        a[:, 1:-1, 1:-1] = v
+        b = a.copy()
+        del v, cv
+        cmask, smask = _masks_of(const, sat)
+        limit = np.iinfo(np.int64).max if max_iterations is None else int(max_iterations)
+        if limit <= 0:
+            return a[:, 1:-1, 1:-1].copy(), 0
+        it, _, in_b = _iterate(a, b, cmask, smask, _top_digit(precision), limit)
+        return (b if in_b else a)[:, 1:-1, 1:-1].copy(), int(it)
+
+
+def jacobi_numpy(const, sat, precision, *, start=None, max_iterations=None):
+    """The reference plain Jacobi (:func:`sim.golden.update.jacobi`)."""
+    return _jacobi_reference(const, sat, precision, start=start, max_iterations=max_iterations)
+
+
+#: The kernels by name.
+KERNELS = {"numba": NumbaKernel, "numpy": NumpyKernel}
+#: The kernel used when none is named: ``$HARMONIC_KERNEL``, else numba.
+DEFAULT_KERNEL = os.environ.get("HARMONIC_KERNEL", "numba")
+_instances: dict[str, Kernel] = {}
+
+
+def get(name: str | None = None) -> Kernel:
+    """The kernel called ``name`` (default :data:`DEFAULT_KERNEL`).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+    """
+    name = DEFAULT_KERNEL if name is None else name
+    if name not in KERNELS:
+        raise ValueError(f"unknown kernel {name!r}; expected one of {', '.join(KERNELS)}")
+    if name not in _instances:
+        _instances[name] = KERNELS[name]()
+    return _instances[name]
+
+
+def warm_up() -> None:
+    """Compile (or load from the disk cache) every compiled loop, on a tiny problem."""
+    k = get("numba")
+    const = np.zeros((3, 6), bool)
+    const[0, 0] = True
+    sat = const.copy()
+    k.jacobi(const, sat, 40, max_iterations=3)
+    k.stuck_mask(bignum.zeros(40, (3, 6)), const, 40)
+    k.update(np.zeros((2, 5, 8), np.uint64), const, sat, 40)
+    border = np.zeros((2, 1, 1, 6), np.uint64)
+    side = np.zeros((2, 1, 1, 3), np.uint64)
+    k.visit(bignum.zeros(40, (3, 6)), border, border.copy(), side, side.copy(), const, sat,
+            0, 0, (3, 6), 6, 40)
