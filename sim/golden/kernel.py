@@ -29,7 +29,7 @@ from sim.golden.update import const_value, stuck, update
 from sim.golden.update import jacobi as _jacobi_reference
 
 __all__ = ["KERNELS", "DEFAULT_KERNEL", "Kernel", "NumpyKernel", "NumbaKernel", "get",
-           "warm_up"]
+           "jacobi", "stuck_mask", "warm_up"]
 
 _MASK = np.uint64((1 << bignum.DIGIT_BITS) - 1)
 _SHIFT = np.uint64(bignum.DIGIT_BITS)
@@ -432,6 +432,26 @@ def get(name: str | None = None) -> Kernel:
     if name not in _instances:
         _instances[name] = KERNELS[name]()
     return _instances[name]
+
+
+def jacobi(const, sat, precision: int, *, start=None, max_iterations: int | None = None,
+           kernel: str | None = None):
+    """Plain Jacobi on the whole grid at one precision until nothing changes, by ``kernel``.
+
+    Returns
+    -------
+    values : ndarray
+        Digits of the fixed point (or of the last iterate when ``max_iterations`` stops it).
+    iterations : int
+        Iterations done, the last (unchanged) one included.
+    """
+    return get(kernel).jacobi(const, sat, precision, start=start,
+                              max_iterations=max_iterations)
+
+
+def stuck_mask(values, const, precision: int, *, kernel: str | None = None) -> np.ndarray:
+    """Stuck nodes of a whole grid given as digits (outside = obstacle), by ``kernel``."""
+    return get(kernel).stuck_mask(values, const, precision)
 
 
 def warm_up() -> None:

@@ -6,8 +6,8 @@ visit with early stop, sweeps until no block changes, the stuck-node check, the 
 schedule, border storage that holds the other blocks' edges *as last written*, dynamic
 goal/obstacle events with the rising/falling rule, and the cycle count of every step.
 
-Values are exact integers of any precision (:mod:`sim.golden.bignum`); everything is whole-array
-numpy, with Python loops only over blocks, iterations and digits.
+Values are exact integers of any precision (:mod:`sim.golden.bignum`); a block visit is one
+call of the update kernel (:mod:`sim.golden.kernel`: compiled, or the numpy reference).
 """
 
 from __future__ import annotations
@@ -20,7 +20,8 @@ from scipy import ndimage
 
 from hdl.params import EVENT_LATENCY, HarmonicConfig
 import sim.golden.bignum as bignum
-from sim.golden.update import const_value, stuck, update
+import sim.golden.kernel as kernels
+from sim.golden.update import const_value
 
 __all__ = [
     "Event",
@@ -159,12 +160,16 @@ class GoldenModel:
         Called after every sweep with the model.
     max_sweeps : int, optional
         Safety limit; exceeding it raises ``RuntimeError``.
+    kernel : str, optional
+        The update kernel, ``"numba"`` or ``"numpy"`` (the reference); default
+        :data:`sim.golden.kernel.DEFAULT_KERNEL`.
     """
 
     def __init__(self, config: HarmonicConfig, problem: Problem, events: Iterable[Event] = (),
                  *, on_visit: Callable | None = None, progress: Callable | None = None,
-                 max_sweeps: int = 10_000_000):
+                 max_sweeps: int = 10_000_000, kernel: str | None = None):
         self.config = config
+        self.kernel = kernels.get(kernel)
         self.const = problem.const.copy()
         self.sat = problem.sat.copy()
         self.events = sorted(events, key=lambda e: e.cycle)
@@ -224,41 +229,15 @@ class GoldenModel:
 
     def _visit(self, block: int) -> bool:
         c, p = self.config, self.precision
-        bi, bj, rs, cs = self._block_slices(block)
-        const, sat = self.const[rs, cs], self.sat[rs, cs]
-        cv = const_value(sat, p)
-        L = self.values.shape[0]
-        padded = np.zeros((L, c.rows + 2, c.cols + 2), dtype=np.uint64)
-        padded[:, 0, 1:-1] = self.north[:, bi, bj]
-        padded[:, -1, 1:-1] = self.south[:, bi, bj]
-        padded[:, 1:-1, 0] = self.west[:, bi, bj]
-        padded[:, 1:-1, -1] = self.east[:, bi, bj]
-        padded[:, 1:-1, 1:-1] = self.values[:, rs, cs]
-        first_changed = False
-        for it in range(c.iters):
-            new = update(padded, const, cv, p)
-            changed = bool((~bignum.equal(new, padded[:, 1:-1, 1:-1])).any())
-            if it == 0:
-                first_changed = changed
-                self._visit_stuck += int(stuck(padded, const).sum())
-            self.block_iterations += 1
-            padded[:, 1:-1, 1:-1] = new
-            if not changed:
-                break
-        self.cycles += c.visit_cycles(p, it + 1)
-        block_values = padded[:, 1:-1, 1:-1]
-        self.values[:, rs, cs] = block_values
-        # Long-range links: this block's edges go to the opposite borders of its neighbours.
-        if bi + 1 < c.blocks[0]:
-            self.north[:, bi + 1, bj] = block_values[:, -1, :]
-        if bi > 0:
-            self.south[:, bi - 1, bj] = block_values[:, 0, :]
-        if bj + 1 < c.blocks[1]:
-            self.west[:, bi, bj + 1] = block_values[:, :, -1]
-        if bj > 0:
-            self.east[:, bi, bj - 1] = block_values[:, :, 0]
+        bi, bj, _, _ = self._block_slices(block)
+        iterations, first_changed, n_stuck = self.kernel.visit(
+            self.values, self.north, self.south, self.west, self.east, self.const, self.sat,
+            bi, bj, c.array, c.iters, p)
+        self._visit_stuck += n_stuck
+        self.block_iterations += iterations
+        self.cycles += c.visit_cycles(p, iterations)
         if self.on_visit is not None:
-            self.on_visit(self, block, it + 1, first_changed)
+            self.on_visit(self, block, iterations, first_changed)
         return first_changed
 
     # -- events -------------------------------------------------------------------------------
