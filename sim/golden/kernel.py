@@ -51,17 +51,56 @@ def _top_digit(precision: int) -> np.uint64:
 # neighbours' digits and a carry per column are summed; output digit d-1 is complete once
 # digit d's two low bits are known (the divide by 4), as in the node's serial adder.
 @numba.njit(cache=True, nogil=True)
-def _iteration(src, dst, cmask, smask, top):  # pragma: no cover - compiled
-    """One Jacobi iteration of the interior of padded ``src`` into ``dst``; returns changed.
+def _compare_digit(n, c, s, flags):  # pragma: no cover - compiled
+    """One digit of the four serial comparisons "neighbour > centre", LSB first.
+
+    ``flags[k, j]`` (0/1 bytes, so that the loop vectorises) is whether neighbour k (N, S,
+    E, W) of column j is greater on the digits seen so far: a differing digit decides, an
+    equal one keeps the verdict of the lower digits.
+    """
+    for j in range(flags.shape[1]):
+        x = c[j + 1]
+        a = n[j + 1]
+        flags[0, j] = np.uint8(a > x) | (np.uint8(a == x) & flags[0, j])
+        a = s[j + 1]
+        flags[1, j] = np.uint8(a > x) | (np.uint8(a == x) & flags[1, j])
+        a = c[j + 2]
+        flags[2, j] = np.uint8(a > x) | (np.uint8(a == x) & flags[2, j])
+        a = c[j]
+        flags[3, j] = np.uint8(a > x) | (np.uint8(a == x) & flags[3, j])
+
+
+@numba.njit(cache=True, nogil=True)
+def _stuck_row(flags, cm, out):  # pragma: no cover - compiled
+    """Stuck nodes of a row from its comparison flags: free and no neighbour greater.
+
+    Writes 0/1 into ``out`` and returns the row's count.
+    """
+    count = 0
+    for j in range(flags.shape[1]):
+        st = (np.uint8(cm[j] == _ZERO)
+              & ~(flags[0, j] | flags[1, j] | flags[2, j] | flags[3, j]) & np.uint8(1))
+        out[j] = st
+        count += st
+    return count
+
+
+@numba.njit(cache=True, nogil=True)
+def _iteration(src, dst, cmask, smask, top, want_stuck, mask):  # pragma: no cover - compiled
+    """One Jacobi iteration of the interior of padded ``src`` into ``dst``.
 
     ``cmask``/``smask`` are all-ones words where a node is constant/a goal, ``top`` the top
-    digit of a goal's value.
+    digit of a goal's value. With ``want_stuck`` the stuck test runs on ``src`` in the same
+    pass (as the hardware's comparator during the update) and fills ``mask`` (0/1 bytes,
+    interior shape). Returns ``(changed, stuck_count)``.
     """
     L, R2, C2 = src.shape
     C = C2 - 2
     carry = np.empty(C, np.uint64)
     low = np.empty(C, np.uint64)
+    flags = np.zeros((4, C), np.uint8)
     diff = _ZERO
+    n_stuck = 0
     for i in range(R2 - 2):
         cm = cmask[i]
         sm = smask[i]
@@ -70,6 +109,9 @@ def _iteration(src, dst, cmask, smask, top):  # pragma: no cover - compiled
             t = n[j + 1] + s[j + 1] + c[j] + c[j + 2]
             carry[j] = t >> _SHIFT
             low[j] = t & _MASK
+        if want_stuck:
+            flags[:] = 0
+            _compare_digit(n, c, s, flags)
         for d in range(1, L):
             n, c, s = src[d, i], src[d, i + 1], src[d, i + 2]
             old, out = src[d - 1, i + 1], dst[d - 1, i + 1]
@@ -82,77 +124,44 @@ def _iteration(src, dst, cmask, smask, top):  # pragma: no cover - compiled
                 diff |= v ^ old[j + 1]
                 out[j + 1] = v
                 low[j] = lo
+            if want_stuck:
+                _compare_digit(n, c, s, flags)
         old, out = src[L - 1, i + 1], dst[L - 1, i + 1]
         for j in range(C):
             v = (low[j] >> _TWO) | ((carry[j] & _LOW2) << _UP)
             v = (v & ~cm[j]) | (sm[j] & top)
             diff |= v ^ old[j + 1]
             out[j + 1] = v
-    return diff != _ZERO
+        if want_stuck:
+            n_stuck += _stuck_row(flags, cm, mask[i])
+    return diff != _ZERO, n_stuck
 
 
 @numba.njit(cache=True, nogil=True)
-def _stuck_rows(src, cmask, count_only, mask):  # pragma: no cover - compiled
-    """Stuck nodes of the interior of padded ``src``: free, no strictly greater neighbour.
-
-    The four comparisons run LSB first (a higher digit that differs overrides), as the
-    hardware's serial comparator. Fills ``mask`` unless ``count_only``; returns the count.
-    """
-    L, R2, C2 = src.shape
-    C = C2 - 2
-    gn = np.empty(C, np.bool_)
-    gs = np.empty(C, np.bool_)
-    ge = np.empty(C, np.bool_)
-    gw = np.empty(C, np.bool_)
-    total = 0
-    for i in range(R2 - 2):
-        gn[:] = False
-        gs[:] = False
-        ge[:] = False
-        gw[:] = False
-        for d in range(L):
-            n, c, s = src[d, i], src[d, i + 1], src[d, i + 2]
-            for j in range(C):
-                x = c[j + 1]
-                a = n[j + 1]
-                gn[j] = (a > x) | ((a == x) & gn[j])
-                a = s[j + 1]
-                gs[j] = (a > x) | ((a == x) & gs[j])
-                a = c[j + 2]
-                ge[j] = (a > x) | ((a == x) & ge[j])
-                a = c[j]
-                gw[j] = (a > x) | ((a == x) & gw[j])
-        cm = cmask[i]
-        for j in range(C):
-            st = cm[j] == _ZERO and not (gn[j] or gs[j] or ge[j] or gw[j])
-            total += st
-            if not count_only:
-                mask[i, j] = st
-    return total
-
-
-@numba.njit(cache=True, nogil=True)
-def _iterate(a, b, cmask, smask, top, iters):  # pragma: no cover - compiled
+def _iterate(a, b, cmask, smask, top, iters, mask):  # pragma: no cover - compiled
     """Up to ``iters`` iterations between padded buffers ``a`` and ``b`` (same halo), stopping
-    after the first that changes nothing.
+    after the first that changes nothing; the stuck test of ``a`` in the first (``mask``).
 
-    Returns ``(iterations, first_changed, result_in_b)``.
+    Returns ``(iterations, first_changed, stuck_count, result_in_b)``.
     """
     first = False
+    n_stuck = 0
     it = 0
     in_b = False
     while it < iters:
         if in_b:
-            changed = _iteration(b, a, cmask, smask, top)
+            changed, _ = _iteration(b, a, cmask, smask, top, False, mask)
         else:
-            changed = _iteration(a, b, cmask, smask, top)
+            changed, k = _iteration(a, b, cmask, smask, top, it == 0, mask)
+            if it == 0:
+                n_stuck = k
         in_b = not in_b
         it += 1
         if it == 1:
             first = changed
         if not changed:
             break
-    return it, first, in_b
+    return it, first, n_stuck, in_b
 
 
 @numba.njit(cache=True, nogil=True)
@@ -165,8 +174,28 @@ def _masks(const, sat, r0, c0, rows, cols, cmask, smask):  # pragma: no cover - 
 
 
 @numba.njit(cache=True, nogil=True)
+def _copy_row(src, s0, dst, d0, n):  # pragma: no cover - compiled
+    """``dst[d0:d0 + n] = src[s0:s0 + n]`` on 1-D rows."""
+    for j in range(n):
+        dst[d0 + j] = src[s0 + j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _halo(plane, north, south, west, east):  # pragma: no cover - compiled
+    """The border of one digit plane of a padded block (corners 0: no node reads them)."""
+    rows, cols = plane.shape[0] - 2, plane.shape[1] - 2
+    plane[0, 0] = plane[0, cols + 1] = _ZERO
+    plane[rows + 1, 0] = plane[rows + 1, cols + 1] = _ZERO
+    _copy_row(north, 0, plane[0], 1, cols)
+    _copy_row(south, 0, plane[rows + 1], 1, cols)
+    for i in range(rows):
+        plane[i + 1, 0] = west[i]
+        plane[i + 1, cols + 1] = east[i]
+
+
+@numba.njit(cache=True, nogil=True)
 def _visit(values, north, south, west, east, const, sat, bi, bj, rows, cols, iters, top,
-           a, b, cmask, smask):  # pragma: no cover - compiled
+           a, b, cmask, smask, mask):  # pragma: no cover - compiled
     """A whole block visit: gather block and border, iterate, scatter values and edges.
 
     Returns ``(iterations, first_changed, stuck_count)``; the stuck count is that of the
@@ -177,42 +206,24 @@ def _visit(values, north, south, west, east, const, sat, bi, bj, rows, cols, ite
     r0, c0 = bi * rows, bj * cols
     _masks(const, sat, r0, c0, rows, cols, cmask, smask)
     for d in range(L):
-        for k in (0, rows + 1):
-            for j in range(cols + 2):
-                a[d, k, j] = _ZERO
-                b[d, k, j] = _ZERO
-        for j in range(cols):
-            a[d, 0, j + 1] = north[d, bi, bj, j]
-            a[d, rows + 1, j + 1] = south[d, bi, bj, j]
-            b[d, 0, j + 1] = north[d, bi, bj, j]
-            b[d, rows + 1, j + 1] = south[d, bi, bj, j]
+        _halo(a[d], north[d, bi, bj], south[d, bi, bj], west[d, bi, bj], east[d, bi, bj])
+        _halo(b[d], north[d, bi, bj], south[d, bi, bj], west[d, bi, bj], east[d, bi, bj])
         for i in range(rows):
-            a[d, i + 1, 0] = west[d, bi, bj, i]
-            a[d, i + 1, cols + 1] = east[d, bi, bj, i]
-            b[d, i + 1, 0] = west[d, bi, bj, i]
-            b[d, i + 1, cols + 1] = east[d, bi, bj, i]
-            for j in range(cols):
-                a[d, i + 1, j + 1] = values[d, r0 + i, c0 + j]
-    dummy = np.empty((0, 0), np.bool_)
-    n_stuck = _stuck_rows(a, cmask, True, dummy)
-    it, first, in_b = _iterate(a, b, cmask, smask, top, iters)
+            _copy_row(values[d, r0 + i], c0, a[d, i + 1], 1, cols)
+    it, first, n_stuck, in_b = _iterate(a, b, cmask, smask, top, iters, mask)
     res = b if in_b else a
     for d in range(L):
         for i in range(rows):
-            for j in range(cols):
-                values[d, r0 + i, c0 + j] = res[d, i + 1, j + 1]
+            _copy_row(res[d, i + 1], 1, values[d, r0 + i], c0, cols)
         # Long-range links: this block's edges go to the opposite borders of its neighbours.
         if bi + 1 < nbr:
-            for j in range(cols):
-                north[d, bi + 1, bj, j] = res[d, rows, j + 1]
+            _copy_row(res[d, rows], 1, north[d, bi + 1, bj], 0, cols)
         if bi > 0:
-            for j in range(cols):
-                south[d, bi - 1, bj, j] = res[d, 1, j + 1]
-        if bj + 1 < nbc:
-            for i in range(rows):
+            _copy_row(res[d, 1], 1, south[d, bi - 1, bj], 0, cols)
+        for i in range(rows):
+            if bj + 1 < nbc:
                 west[d, bi, bj + 1, i] = res[d, i + 1, cols]
-        if bj > 0:
-            for i in range(rows):
+            if bj > 0:
                 east[d, bi, bj - 1, i] = res[d, i + 1, 1]
     return it, first, n_stuck
 
@@ -355,7 +366,8 @@ class NumbaKernel(Kernel):
             self._work = None  # let the old pair go before the new one is made
             self._work = (np.empty((L, rows + 2, cols + 2), np.uint64),
                           np.empty((L, rows + 2, cols + 2), np.uint64),
-                          np.empty((rows, cols), np.uint64), np.empty((rows, cols), np.uint64))
+                          np.empty((rows, cols), np.uint64), np.empty((rows, cols), np.uint64),
+                          np.empty((rows, cols), np.uint8))
             self._work_key = key
         return self._work
 
@@ -365,10 +377,10 @@ class NumbaKernel(Kernel):
         work = [a if a.flags.c_contiguous and a.dtype == np.uint64
                 else np.ascontiguousarray(a, dtype=np.uint64) for a in arrays]
         rows, cols = shape
-        a, b, cmask, smask = self._buffers(values.shape[0], rows, cols)
         it, first, n_stuck = _visit(*work, np.ascontiguousarray(const, dtype=np.bool_),
                                     np.ascontiguousarray(sat, dtype=np.bool_), bi, bj, rows,
-                                    cols, iters, _top_digit(precision), a, b, cmask, smask)
+                                    cols, iters, _top_digit(precision),
+                                    *self._buffers(values.shape[0], rows, cols))
         for orig, w in zip(arrays, work):
             if w is not orig:
                 orig[...] = w
@@ -378,15 +390,16 @@ class NumbaKernel(Kernel):
         src = np.ascontiguousarray(grid, dtype=np.uint64)
         dst = src.copy()
         cmask, smask = _masks_of(const, sat)
-        _iteration(src, dst, cmask, smask, _top_digit(precision))
+        _iteration(src, dst, cmask, smask, _top_digit(precision), False,
+                   np.empty(const.shape, np.uint8))
         return dst[:, 1:-1, 1:-1].copy()
 
     def stuck(self, grid, const):
         src = np.ascontiguousarray(grid, dtype=np.uint64)
         cmask, _ = _masks_of(const, const)
-        mask = np.zeros(const.shape, np.bool_)
-        _stuck_rows(src, cmask, False, mask)
-        return mask
+        mask = np.zeros(const.shape, np.uint8)
+        _iteration(src, src.copy(), cmask, cmask, _top_digit(1), True, mask)
+        return mask.astype(bool)
 
     def jacobi(self, const, sat, precision, *, start=None, max_iterations=None):
         const = np.asarray(const, dtype=bool)
@@ -402,7 +415,8 @@ class NumbaKernel(Kernel):
         limit = np.iinfo(np.int64).max if max_iterations is None else int(max_iterations)
         if limit <= 0:
             return a[:, 1:-1, 1:-1].copy(), 0
-        it, _, in_b = _iterate(a, b, cmask, smask, _top_digit(precision), limit)
+        it, _, _, in_b = _iterate(a, b, cmask, smask, _top_digit(precision), limit,
+                                  np.empty(const.shape, np.uint8))
         return (b if in_b else a)[:, 1:-1, 1:-1].copy(), int(it)
 
 
