@@ -117,15 +117,30 @@ def test_visit_agrees_with_borders(precision, blocks, block, iters):
     values = _random_digits(rng, precision, env)
     values[:, const] = golden.const_value(sat, precision)[:, const]
     borders = [_random_digits(rng, precision, (*blocks, n)) for n in (cols, cols, rows, rows)]
-    outs = []
+    for always in (True, False):
+        outs = []
+        for k in (NUMBA, NUMPY):
+            state = [values.copy()] + [b.copy() for b in borders]
+            ret = k.visit(*state, const, sat, *block, (rows, cols), iters, precision,
+                          stuck_when_changed=always)
+            outs.append((ret, state))
+        (ra, sa), (rb, sb) = outs
+        assert ra == rb and (ra[2] is None) == (not always and ra[1])
+        for x, y in zip(sa, sb):
+            assert np.array_equal(x, y)
+
+
+def test_visit_that_changes_nothing_counts_stuck_nodes():
+    # A fixed point: the first iteration changes nothing, the stuck test runs either way.
+    p = 64
+    free = generators.rooms(10, 12, 4, seed=1).free
+    const, sat = _problem(free, p)
+    v, _ = NUMPY.jacobi(const, sat, p)
+    want = int(NUMPY.stuck_mask(v, const, p).sum())
     for k in (NUMBA, NUMPY):
-        state = [values.copy()] + [b.copy() for b in borders]
-        ret = k.visit(*state, const, sat, *block, (rows, cols), iters, precision)
-        outs.append((ret, state))
-    (ra, sa), (rb, sb) = outs
-    assert ra == rb
-    for x, y in zip(sa, sb):
-        assert np.array_equal(x, y)
+        borders = [np.zeros((2, 1, 1, n), np.uint64) for n in (12, 12, 10, 10)]
+        assert k.visit(v.copy(), *borders, const, sat, 0, 0, (10, 12), 6, p,
+                       stuck_when_changed=False) == (1, False, want)
 
 
 def test_visit_of_a_non_contiguous_state_writes_back():

@@ -7,10 +7,12 @@ borders) and plain Jacobi on a whole grid. Two kernels compute the same thing:
 
 - ``"numpy"``, the reference: whole-array :mod:`sim.golden.bignum` operations, one Python
   step per iteration (:mod:`sim.golden.update`);
-- ``"numba"``, the fast path: the same digits (32-bit digits in ``uint64`` lanes, least
-  significant first, ``(digits, rows, cols)``) in loops compiled by numba, every iteration
-  of a visit in one call, the carries rippled digit by digit per row (LSB first, as the
-  hardware's serial adder) so that no temporary grid is made. Compiled code is cached on
+- ``"numba"``, the fast path: the same 32-bit digits (least significant first,
+  ``(digits, rows, cols)``) in loops compiled by numba, every iteration of a visit in one
+  call, the carries rippled digit by digit per row (LSB first, as the hardware's serial
+  adder) so that no temporary grid is made. The block being computed is copied into two
+  ``uint32`` buffers (half the memory traffic of the model's ``uint64`` lanes) that the
+  iterations alternate between. Compiled code is cached on
   disk (``cache=True``), so only the first run on a machine pays the compile time.
 
 The tests run both on the same problems and assert equality (``tests/test_kernel.py``).
@@ -99,14 +101,15 @@ def _iteration(src, dst, cmask, smask, top, want_stuck, mask):  # pragma: no cov
     carry = np.empty(C, np.uint64)
     low = np.empty(C, np.uint64)
     flags = np.zeros((4, C), np.uint8)
-    diff = _ZERO
+    diff = np.uint32(0)
     n_stuck = 0
     for i in range(R2 - 2):
         cm = cmask[i]
         sm = smask[i]
         n, c, s = src[0, i], src[0, i + 1], src[0, i + 2]
         for j in range(C):
-            t = n[j + 1] + s[j + 1] + c[j] + c[j + 2]
+            t = (np.uint64(n[j + 1]) + np.uint64(s[j + 1]) + np.uint64(c[j])
+                 + np.uint64(c[j + 2]))
             carry[j] = t >> _SHIFT
             low[j] = t & _MASK
         if want_stuck:
@@ -116,11 +119,12 @@ def _iteration(src, dst, cmask, smask, top, want_stuck, mask):  # pragma: no cov
             n, c, s = src[d, i], src[d, i + 1], src[d, i + 2]
             old, out = src[d - 1, i + 1], dst[d - 1, i + 1]
             for j in range(C):
-                t = n[j + 1] + s[j + 1] + c[j] + c[j + 2] + carry[j]
+                t = (np.uint64(n[j + 1]) + np.uint64(s[j + 1]) + np.uint64(c[j])
+                     + np.uint64(c[j + 2]) + carry[j])
                 lo = t & _MASK
                 carry[j] = t >> _SHIFT
                 v = (low[j] >> _TWO) | ((lo & _LOW2) << _UP)
-                v = (v & ~cm[j]) | (sm[j] & _MASK)
+                v = np.uint32((v & ~cm[j]) | (sm[j] & _MASK))
                 diff |= v ^ old[j + 1]
                 out[j + 1] = v
                 low[j] = lo
@@ -129,36 +133,55 @@ def _iteration(src, dst, cmask, smask, top, want_stuck, mask):  # pragma: no cov
         old, out = src[L - 1, i + 1], dst[L - 1, i + 1]
         for j in range(C):
             v = (low[j] >> _TWO) | ((carry[j] & _LOW2) << _UP)
-            v = (v & ~cm[j]) | (sm[j] & top)
+            v = np.uint32((v & ~cm[j]) | (sm[j] & top))
             diff |= v ^ old[j + 1]
             out[j + 1] = v
         if want_stuck:
             n_stuck += _stuck_row(flags, cm, mask[i])
-    return diff != _ZERO, n_stuck
+    return diff != np.uint32(0), n_stuck
 
 
 @numba.njit(cache=True, nogil=True)
-def _iterate(a, b, cmask, smask, top, iters, mask):  # pragma: no cover - compiled
-    """Up to ``iters`` iterations between padded buffers ``a`` and ``b`` (same halo), stopping
-    after the first that changes nothing; the stuck test of ``a`` in the first (``mask``).
+def _stuck_pass(src, cmask, mask):  # pragma: no cover - compiled
+    """The stuck test alone on padded ``src`` (fills ``mask``, returns the count)."""
+    L, R2, C2 = src.shape
+    flags = np.zeros((4, C2 - 2), np.uint8)
+    n_stuck = 0
+    for i in range(R2 - 2):
+        flags[:] = 0
+        for d in range(L):
+            _compare_digit(src[d, i], src[d, i + 1], src[d, i + 2], flags)
+        n_stuck += _stuck_row(flags, cmask[i], mask[i])
+    return n_stuck
 
+
+@numba.njit(cache=True, nogil=True)
+def _iterate(a, b, cmask, smask, top, iters, mask, stuck_when_changed):  # pragma: no cover
+    """Up to ``iters`` iterations between padded buffers ``a`` and ``b`` (same halo), stopping
+    after the first that changes nothing, and the stuck test of ``a`` (into ``mask``).
+
+    The stuck test runs within the first iteration, or, unless ``stuck_when_changed``, only
+    when that iteration changed nothing (the count is then -1 for a visit that changed).
     Returns ``(iterations, first_changed, stuck_count, result_in_b)``.
     """
     first = False
-    n_stuck = 0
+    n_stuck = -1
     it = 0
     in_b = False
     while it < iters:
         if in_b:
             changed, _ = _iteration(b, a, cmask, smask, top, False, mask)
         else:
-            changed, k = _iteration(a, b, cmask, smask, top, it == 0, mask)
-            if it == 0:
+            fused = it == 0 and stuck_when_changed
+            changed, k = _iteration(a, b, cmask, smask, top, fused, mask)
+            if fused:
                 n_stuck = k
         in_b = not in_b
         it += 1
         if it == 1:
             first = changed
+            if not changed and not stuck_when_changed:
+                n_stuck = _stuck_pass(a, cmask, mask)
         if not changed:
             break
     return it, first, n_stuck, in_b
@@ -195,11 +218,12 @@ def _halo(plane, north, south, west, east):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, nogil=True)
 def _visit(values, north, south, west, east, const, sat, bi, bj, rows, cols, iters, top,
-           a, b, cmask, smask, mask):  # pragma: no cover - compiled
+           stuck_when_changed, a, b, cmask, smask, mask):  # pragma: no cover - compiled
     """A whole block visit: gather block and border, iterate, scatter values and edges.
 
     Returns ``(iterations, first_changed, stuck_count)``; the stuck count is that of the
-    first iteration's input, as the control unit sums it.
+    first iteration's input, as the control unit sums it (-1: not computed, see
+    :func:`_iterate`).
     """
     L = values.shape[0]
     nbr, nbc = north.shape[1], north.shape[2]
@@ -210,7 +234,8 @@ def _visit(values, north, south, west, east, const, sat, bi, bj, rows, cols, ite
         _halo(b[d], north[d, bi, bj], south[d, bi, bj], west[d, bi, bj], east[d, bi, bj])
         for i in range(rows):
             _copy_row(values[d, r0 + i], c0, a[d, i + 1], 1, cols)
-    it, first, n_stuck, in_b = _iterate(a, b, cmask, smask, top, iters, mask)
+    it, first, n_stuck, in_b = _iterate(a, b, cmask, smask, top, iters, mask,
+                                        stuck_when_changed)
     res = b if in_b else a
     for d in range(L):
         for i in range(rows):
@@ -235,7 +260,7 @@ class Kernel:
     name = ""
 
     def visit(self, values, north, south, west, east, const, sat, bi: int, bj: int,
-              shape, iters: int, precision: int):
+              shape, iters: int, precision: int, *, stuck_when_changed: bool = True):
         """One block visit, in place.
 
         Parameters
@@ -256,14 +281,18 @@ class Kernel:
             Iterations ``I`` of a visit at most (it ends early at one that changes nothing).
         precision : int
             Bits of the values.
+        stuck_when_changed : bool
+            Count the stuck nodes also when the first iteration changes a node. The control
+            unit reads a sweep's count only after a sweep in which no block changed, so the
+            golden model passes False and skips the test in the visits that change.
 
         Returns
         -------
         iterations : int
         first_changed : bool
             Whether the visit's first iteration changed a node (the sweep's Early flag).
-        stuck : int
-            Stuck nodes of the block on the first iteration's input.
+        stuck : int or None
+            Stuck nodes of the block on the first iteration's input (None when skipped).
         """
         raise NotImplementedError
 
@@ -296,7 +325,7 @@ class NumpyKernel(Kernel):
     name = "numpy"
 
     def visit(self, values, north, south, west, east, const, sat, bi, bj, shape, iters,
-              precision):
+              precision, *, stuck_when_changed=True):
         rows, cols = shape
         nbr, nbc = north.shape[1:3]
         rs, cs = slice(bi * rows, (bi + 1) * rows), slice(bj * cols, (bj + 1) * cols)
@@ -315,7 +344,8 @@ class NumpyKernel(Kernel):
             changed = bool((~bignum.equal(new, padded[:, 1:-1, 1:-1])).any())
             if it == 0:
                 first_changed = changed
-                n_stuck = int(stuck(padded, const).sum())
+                n_stuck = (int(stuck(padded, const).sum())
+                           if stuck_when_changed or not changed else None)
             padded[:, 1:-1, 1:-1] = new
             if not changed:
                 break
@@ -364,41 +394,41 @@ class NumbaKernel(Kernel):
         key = (L, rows, cols)
         if self._work_key != key:
             self._work = None  # let the old pair go before the new one is made
-            self._work = (np.empty((L, rows + 2, cols + 2), np.uint64),
-                          np.empty((L, rows + 2, cols + 2), np.uint64),
+            self._work = (np.empty((L, rows + 2, cols + 2), np.uint32),
+                          np.empty((L, rows + 2, cols + 2), np.uint32),
                           np.empty((rows, cols), np.uint64), np.empty((rows, cols), np.uint64),
                           np.empty((rows, cols), np.uint8))
             self._work_key = key
         return self._work
 
     def visit(self, values, north, south, west, east, const, sat, bi, bj, shape, iters,
-              precision):
+              precision, *, stuck_when_changed=True):
         arrays = (values, north, south, west, east)
         work = [a if a.flags.c_contiguous and a.dtype == np.uint64
                 else np.ascontiguousarray(a, dtype=np.uint64) for a in arrays]
         rows, cols = shape
         it, first, n_stuck = _visit(*work, np.ascontiguousarray(const, dtype=np.bool_),
                                     np.ascontiguousarray(sat, dtype=np.bool_), bi, bj, rows,
-                                    cols, iters, _top_digit(precision),
+                                    cols, iters, _top_digit(precision), stuck_when_changed,
                                     *self._buffers(values.shape[0], rows, cols))
         for orig, w in zip(arrays, work):
             if w is not orig:
                 orig[...] = w
-        return int(it), bool(first), int(n_stuck)
+        return int(it), bool(first), (None if n_stuck < 0 else int(n_stuck))
 
     def update(self, grid, const, sat, precision):
-        src = np.ascontiguousarray(grid, dtype=np.uint64)
+        src = np.ascontiguousarray(grid, dtype=np.uint32)
         dst = src.copy()
         cmask, smask = _masks_of(const, sat)
         _iteration(src, dst, cmask, smask, _top_digit(precision), False,
                    np.empty(const.shape, np.uint8))
-        return dst[:, 1:-1, 1:-1].copy()
+        return dst[:, 1:-1, 1:-1].astype(np.uint64)
 
     def stuck(self, grid, const):
-        src = np.ascontiguousarray(grid, dtype=np.uint64)
+        src = np.ascontiguousarray(grid, dtype=np.uint32)
         cmask, _ = _masks_of(const, const)
         mask = np.zeros(const.shape, np.uint8)
-        _iteration(src, src.copy(), cmask, cmask, _top_digit(1), True, mask)
+        _stuck_pass(src, cmask, mask)
         return mask.astype(bool)
 
     def jacobi(self, const, sat, precision, *, start=None, max_iterations=None):
@@ -407,17 +437,17 @@ class NumbaKernel(Kernel):
         cv = const_value(sat, precision)
         v = np.where(const[None], cv, 0).astype(np.uint64) if start is None else start
         L, (rows, cols) = v.shape[0], const.shape
-        a = np.zeros((L, rows + 2, cols + 2), np.uint64)
+        a = np.zeros((L, rows + 2, cols + 2), np.uint32)
         a[:, 1:-1, 1:-1] = v
         b = a.copy()
         del v, cv
         cmask, smask = _masks_of(const, sat)
         limit = np.iinfo(np.int64).max if max_iterations is None else int(max_iterations)
         if limit <= 0:
-            return a[:, 1:-1, 1:-1].copy(), 0
+            return a[:, 1:-1, 1:-1].astype(np.uint64), 0
         it, _, _, in_b = _iterate(a, b, cmask, smask, _top_digit(precision), limit,
-                                  np.empty(const.shape, np.uint8))
-        return (b if in_b else a)[:, 1:-1, 1:-1].copy(), int(it)
+                                  np.empty(const.shape, np.uint8), False)
+        return (b if in_b else a)[:, 1:-1, 1:-1].astype(np.uint64), int(it)
 
 
 def jacobi_numpy(const, sat, precision, *, start=None, max_iterations=None):

@@ -230,10 +230,12 @@ class GoldenModel:
     def _visit(self, block: int) -> bool:
         c, p = self.config, self.precision
         bi, bj, _, _ = self._block_slices(block)
+        # A sweep's stuck count is read only when no block changed in it (_converge), so a
+        # visit that changes skips the stuck test (its count comes back as None).
         iterations, first_changed, n_stuck = self.kernel.visit(
             self.values, self.north, self.south, self.west, self.east, self.const, self.sat,
-            bi, bj, c.array, c.iters, p)
-        self._visit_stuck += n_stuck
+            bi, bj, c.array, c.iters, p, stuck_when_changed=False)
+        self._visit_stuck += n_stuck or 0
         self.block_iterations += iterations
         self.cycles += c.visit_cycles(p, iterations)
         if self.on_visit is not None:
