@@ -1,9 +1,14 @@
 """Speed and work benchmarks: ``python -m sim.benchmarks --out DIR`` (``make bench``).
 
 Writes ``DIR/bench.json`` and ``DIR/bench.md``. Every speed is compared with a baseline
-measured in the same run: the exact golden-model iteration against a numpy float64 Jacobi
-iteration on the same grid, and the block-synchronous schedule with increasing precision
-against plain Jacobi at pmax on the same map.
+measured in the same run: the exact golden-model iteration (the compiled kernel and the numpy
+reference, :mod:`sim.golden.kernel`) against one numpy float64 Jacobi iteration on the same
+grid, measured once for the whole run; whole ``harmonic plan`` runs; the peak memory of a
+run at 4096 bits; the kernel's compile time (apart: it is paid once, then cached on disk); and
+the block-synchronous schedule with increasing precision against plain Jacobi at pmax.
+
+Short calls are timed in CPU seconds of this process (:func:`time.process_time`): on a shared
+machine the wall clock also counts the other processes' turns. Whole plans report both.
 
 The timing functions are public because the report's speed experiment
 (:mod:`sim.report.speed`) measures with them too: one way of timing, two readers.
@@ -13,7 +18,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,13 +32,19 @@ import numpy as np
 
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 from sim import golden
-from sim.maps import load_map
+from sim.golden import kernel as kernels
+from sim.maps import generators, load_map
 
 __all__ = ["median_time", "float64_step", "map_block", "goal_grid", "float64_iteration_time",
-           "exact_iteration_time", "iteration_times", "timed_jacobi", "ScheduleTiming",
-           "schedule_timing", "iteration_speed", "schedule_work", "main"]
+           "exact_iteration_time", "reference_iteration_time", "iteration_times",
+           "timed_jacobi", "ScheduleTiming", "schedule_timing", "iteration_speed",
+           "compile_times", "plan_timing", "whole_plans", "peak_memory", "schedule_work",
+           "main"]
 
-MAPS = Path(__file__).resolve().parents[1] / "examples" / "maps" / "movingai"
+ROOT = Path(__file__).resolve().parents[1]
+MAPS = ROOT / "examples" / "maps" / "movingai"
+#: Clock of the per-iteration timings: CPU seconds of this process.
+CPU = time.process_time
 
 #: The paper's configuration (the default): its array is the block of the per-iteration
 #: benchmark, its cluster, pmax and I those of the schedule benchmark.
@@ -39,7 +55,7 @@ SCHEDULE_MAPS = (("maze-32-32-2", (18, 18)), ("den009d", (18, 30)), ("arena", (3
 
 
 # -- timing -----------------------------------------------------------------------------------
-def median_time(fn, repeat: int, min_time: float = 0.0) -> float:
+def median_time(fn, repeat: int, min_time: float = 0.0, clock=time.perf_counter) -> float:
     """Median seconds of ``fn()`` after one warm-up call.
 
     Parameters
@@ -48,15 +64,18 @@ def median_time(fn, repeat: int, min_time: float = 0.0) -> float:
     repeat : int
         Calls at least.
     min_time : float
-        Seconds to keep calling at least, so that a fast ``fn`` is not timed on noise.
+        Seconds (of ``clock``) to keep calling at least, so that a fast ``fn`` is not timed
+        on noise.
+    clock : callable
+        :func:`time.perf_counter` (wall) or :data:`CPU`.
     """
     fn()
     times = []
-    t_start = time.perf_counter()
-    while len(times) < repeat or time.perf_counter() - t_start < min_time:
-        t0 = time.perf_counter()
+    t_start = clock()
+    while len(times) < repeat or clock() - t_start < min_time:
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times)
 
 
@@ -104,25 +123,47 @@ def goal_grid(free: np.ndarray, goal) -> tuple[np.ndarray, np.ndarray]:
 
 
 def float64_iteration_time(const, sat, *, repeat: int, min_time: float = 0.0) -> float:
-    """Median seconds of one numpy float64 Jacobi iteration (:func:`float64_step`)."""
-    return median_time(float64_step(const, sat), repeat, min_time)
+    """Median CPU seconds of one numpy float64 Jacobi iteration (:func:`float64_step`)."""
+    return median_time(float64_step(const, sat), repeat, min_time, CPU)
 
 
-def exact_iteration_time(const, sat, precision: int, *, repeat: int,
-                         min_time: float = 0.0) -> float:
-    """Median seconds of one exact golden-model iteration at ``precision`` bits.
+def exact_iteration_time(const, sat, precision: int, *, repeat: int, min_time: float = 0.0,
+                         iters: int = DEFAULT.iters, kernel: str | None = None) -> float:
+    """Median CPU seconds per iteration of an exact block visit at ``precision`` bits.
 
-    Timed on the values after 50 iterations, so that the digits are not all zero (the
-    arithmetic does the same work, but a realistic state costs nothing to reach).
+    The grid is one block; a visit of ``iters`` iterations is one call of the kernel
+    (:meth:`sim.golden.kernel.Kernel.visit`, as the golden model calls it: border gathered,
+    values and edges written back, stuck test when nothing changed). Timed from the values
+    after 50 iterations, so that the digits are not all zero; every call continues from the
+    last (far from the fixed point, so every visit runs all ``iters`` iterations).
     """
+    k = kernels.get(kernel)
+    v, _ = k.jacobi(const, sat, precision, max_iterations=50)
+    L, (rows, cols) = v.shape[0], const.shape
+    borders = [np.zeros((L, 1, 1, n), np.uint64) for n in (cols, cols, rows, rows)]
+    done = []
+
+    def visit():
+        it, _, _ = k.visit(v, *borders, const, sat, 0, 0, (rows, cols), iters, precision,
+                           stuck_when_changed=False)
+        done.append(it)
+    t = median_time(visit, repeat, min_time, CPU)
+    return t / statistics.median(done)
+
+
+def reference_iteration_time(const, sat, precision: int, *, repeat: int,
+                             min_time: float = 0.0) -> float:
+    """Median CPU seconds of one numpy reference update (:func:`sim.golden.update`) alone,
+    the measurement of the golden model before the compiled kernel."""
     v, _ = golden.jacobi(const, sat, precision, max_iterations=50)
     cv = golden.const_value(sat, precision)
     return median_time(lambda: golden.update(golden.padded(v), const, cv, precision), repeat,
-                       min_time)
+                       min_time, CPU)
 
 
 def iteration_times(const, sat, precisions, *, repeat: int, float_repeat: int,
-                    float_min_time: float = 0.0) -> list[dict]:
+                    float_min_time: float = 0.0, reference: bool = False,
+                    t_float: float | None = None) -> list[dict]:
     """One iteration of a grid: exact at each precision, float64 once, and the hardware.
 
     Parameters
@@ -135,19 +176,39 @@ def iteration_times(const, sat, precisions, *, repeat: int, float_repeat: int,
         Timed calls of the float64 iteration at least (it is much faster).
     float_min_time : float
         Seconds to time the float64 iteration at least.
+    reference : bool
+        Also time the numpy reference (``reference_s``: one update alone, ``numpy_visit_s``:
+        per iteration of a reference visit) and a compiled visit of one iteration
+        (``single_visit_s``: the whole call).
+    t_float : float, optional
+        The float64 time already measured in this run (then it is not measured again).
 
     Returns
     -------
     list of dict
-        Per precision: ``precision``, ``exact_s``, ``float64_s`` and ``hardware_s`` (cycles
-        of one iteration at :data:`hdl.params.CLOCK_MHZ`).
+        Per precision: ``precision``, ``exact_s`` (per iteration of a compiled visit of
+        ``I`` iterations), ``float64_s`` and ``hardware_s`` (cycles of one iteration at
+        :data:`hdl.params.CLOCK_MHZ`).
     """
-    t_float = float64_iteration_time(const, sat, repeat=float_repeat, min_time=float_min_time)
-    return [{"precision": p,
-             "exact_s": exact_iteration_time(const, sat, p, repeat=repeat),
-             "float64_s": t_float,
-             "hardware_s": DEFAULT.iteration_cycles(p) / (CLOCK_MHZ * 1e6)}
-            for p in precisions]
+    if t_float is None:
+        t_float = float64_iteration_time(const, sat, repeat=float_repeat,
+                                         min_time=float_min_time)
+    out = []
+    for p in precisions:
+        row = {"precision": p,
+               "exact_s": exact_iteration_time(const, sat, p, repeat=repeat * 10,
+                                               min_time=0.5, kernel="numba"),
+               "float64_s": t_float,
+               "hardware_s": DEFAULT.iteration_cycles(p) / (CLOCK_MHZ * 1e6)}
+        if reference:
+            row["single_visit_s"] = exact_iteration_time(const, sat, p, repeat=repeat * 10,
+                                                         min_time=0.5, iters=1,
+                                                         kernel="numba")
+            row["reference_s"] = reference_iteration_time(const, sat, p, repeat=repeat)
+            row["numpy_visit_s"] = exact_iteration_time(const, sat, p, repeat=repeat,
+                                                        kernel="numpy")
+        out.append(row)
+    return out
 
 
 def timed_jacobi(const, sat, precision: int) -> tuple[int, float]:
@@ -209,22 +270,157 @@ def schedule_timing(config: HarmonicConfig, problem: golden.Problem, *,
     return timing
 
 
-# -- the two benchmarks -----------------------------------------------------------------------
-def iteration_speed(repeat: int = 7) -> list[dict]:
-    """One Jacobi iteration of a block of the default array: exact at p bits vs float64.
+# -- the benchmarks ---------------------------------------------------------------------------
+#: Precisions of the per-iteration benchmark (the issue's targets are at pmax and 1024).
+ITERATION_PRECISIONS = (DEFAULT.pmax, 1024, 4096)
 
-    The AR0402SR map in the block, one goal at its first free cell, p = pmax and 1024.
-    """
+
+def iteration_block():
+    """``const`` and ``sat`` of the per-iteration grid: the AR0402SR map in a block of the
+    default array, one goal at its first free cell."""
     free = map_block()
     ys, xs = np.nonzero(free)
-    const, sat = goal_grid(free, (xs[0], ys[0]))
+    return goal_grid(free, (xs[0], ys[0]))
+
+
+def iteration_speed(repeat: int = 7, t_float: float | None = None) -> list[dict]:
+    """One Jacobi iteration of a block of the default array: exact at p bits vs float64.
+
+    Per precision: the compiled kernel per iteration of a visit of I iterations
+    (``exact_ms``) and of a visit of one iteration, the whole call (``single_visit_ms``),
+    the numpy reference's update alone (``numpy_ms``, what the golden model cost before the
+    kernel) and per iteration of its visit, all against the one float64 time ``t_float``.
+    """
+    const, sat = iteration_block()
     grid = f"{DEFAULT.rows}x{DEFAULT.cols}"
-    return [{"grid": grid, "precision": t["precision"], "exact_ms": t["exact_s"] * 1e3,
-             "float64_ms": t["float64_s"] * 1e3,
-             "ratio_vs_float64": t["exact_s"] / t["float64_s"],
-             f"hardware_us_{CLOCK_MHZ}MHz": t["hardware_s"] * 1e6}
-            for t in iteration_times(const, sat, (DEFAULT.pmax, 1024), repeat=repeat,
-                                     float_repeat=repeat * 10)]
+    out = []
+    for t in iteration_times(const, sat, ITERATION_PRECISIONS, repeat=repeat,
+                             float_repeat=repeat * 10, reference=True, t_float=t_float):
+        f = t["float64_s"]
+        out.append({"grid": grid, "precision": t["precision"], "float64_ms": f * 1e3,
+                    "numpy_ms": t["reference_s"] * 1e3,
+                    "numpy_ratio": t["reference_s"] / f,
+                    "numpy_visit_ms": t["numpy_visit_s"] * 1e3,
+                    "exact_ms": t["exact_s"] * 1e3, "ratio_vs_float64": t["exact_s"] / f,
+                    "single_visit_ms": t["single_visit_s"] * 1e3,
+                    "single_visit_ratio": t["single_visit_s"] / f,
+                    f"hardware_us_{CLOCK_MHZ}MHz": t["hardware_s"] * 1e6})
+    return out
+
+
+def _child(code: str, env: dict | None = None) -> dict:
+    """Run ``code`` in a fresh interpreter on this checkout; the JSON it prints last."""
+    full = dict(os.environ, PYTHONPATH=str(ROOT), **(env or {}))
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=full, check=True,
+                         capture_output=True, text=True)
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+_WARM = ("import json, time; w0, c0 = time.perf_counter(), time.process_time(); "
+         "import sim.golden.kernel as k; w1, c1 = time.perf_counter(), time.process_time(); "
+         "k.warm_up(); w2, c2 = time.perf_counter(), time.process_time(); "
+         "print(json.dumps({'import_s': w1 - w0, 'warm_up_s': w2 - w1, "
+         "'warm_up_cpu_s': c2 - c1}))")
+
+
+def compile_times() -> dict:
+    """The kernel's first call on a machine (compile) and a later one (loaded from the disk
+    cache), each in a fresh interpreter, both on a numba cache folder of their own that
+    starts empty; wall and CPU seconds of :func:`sim.golden.kernel.warm_up`."""
+    with tempfile.TemporaryDirectory() as cache:
+        cold = _child(_WARM, {"NUMBA_CACHE_DIR": cache})
+        warm = _child(_WARM, {"NUMBA_CACHE_DIR": cache})
+    return {"compile_s": cold["warm_up_s"], "compile_cpu_s": cold["warm_up_cpu_s"],
+            "cached_s": warm["warm_up_s"], "cached_cpu_s": warm["warm_up_cpu_s"],
+            "import_s": warm["import_s"]}
+
+
+def city_like_map() -> "generators.GridMap":
+    """The 256 x 256 map of the 16-block plan: rooms of 8 cells with doors of 2 (streets and
+    blocks; no city map is bundled)."""
+    return generators.rooms(256, 256, 8, door=2, seed=1)
+
+
+def _text_map(grid, path: Path) -> Path:
+    path.write_text("\n".join("".join("." if f else "#" for f in row) for row in grid.free)
+                    + "\n")
+    return path
+
+
+def plan_timing(args: list[str], kernel: str = "numba") -> dict:
+    """``harmonic plan ARGS`` in a fresh interpreter: wall and CPU seconds, the summary.
+
+    The command's progress lines go to stderr as usual; they are counted.
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        res = subprocess.run([sys.executable, "-m", "gen.cli", "plan", *args, "--out",
+                              f"{tmp}/out"], cwd=ROOT, capture_output=True, text=True,
+                             env=dict(os.environ, PYTHONPATH=str(ROOT),
+                                      HARMONIC_KERNEL=kernel))
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if res.returncode != 0:
+            raise RuntimeError(f"harmonic plan {' '.join(args)} failed: {res.stderr.strip()}")
+        summary = json.loads(Path(f"{tmp}/out/summary.json").read_text())
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"kernel": kernel, "wall_s": wall, "cpu_s": cpu,
+            "progress_lines": sum(line.startswith("  level")
+                                  for line in res.stderr.splitlines()),
+            **{k: summary[k] for k in ("status", "precision", "sweeps", "block_iterations")}}
+
+
+def whole_plans(reference: bool = False) -> list[dict]:
+    """The issue's two whole plans, compiled kernel (and the numpy reference if asked).
+
+    The bundled 512 x 512 map in 2 x 2 blocks of 258 x 258 (default pmax and schedule,
+    the first scenario's goal), and a 256 x 256 map at pmax 63 in 16 blocks of 66 x 72.
+    """
+    with tempfile.TemporaryDirectory() as tmp:
+        city = _text_map(city_like_map(), Path(tmp) / "rooms256.txt")
+        ys, xs = np.nonzero(city_like_map().free)
+        goal = f"{xs[len(xs) // 2]},{ys[len(xs) // 2]}"
+        plans = [("random512-10-0 512x512, 2x2 blocks of 258x258",
+                  [str(MAPS / "random512-10-0.map"), "--scen",
+                   str(MAPS / "random512-10-0.map.scen"), "--limit", "1",
+                   "--array", "258x258", "--blocks", "2x2", "-q"]),
+                 ("rooms 256x256, pmax 63, 4x4 blocks of 66x72",
+                  [str(city), "--goal", goal, "--pmax", "63", "--blocks", "4x4", "-q"])]
+        out = []
+        for name, args in plans:
+            for k in ("numba", "numpy") if reference else ("numba",):
+                out.append({"plan": name, **plan_timing(args, k)})
+    return out
+
+
+def _memory_probe() -> None:
+    """Print the peak memory of the model on the 512 x 512 map at 4096 bits (JSON).
+
+    Two levels (2048 then 4096 bits) in 2 x 2 blocks of 258 x 258: a sweep of visits at
+    each and the precision raise between them, which is where the most arrays are alive.
+    """
+    grid = load_map(MAPS / "random512-10-0.map")
+    ys, xs = np.nonzero(grid.free)
+    cfg = HarmonicConfig(array=(258, 258), blocks=(2, 2), pmax=4096, schedule=(2048, 4096),
+                         hardware=False)
+    model = golden.GoldenModel(cfg, golden.prepare(grid.free, [(xs[0], ys[0])], cfg))
+    t0 = time.perf_counter()
+    model._clear()
+    model._visit_stuck = 0
+    for p in cfg.schedule:
+        if p != model.precision:
+            model._raise_precision(p)
+        for b in range(cfg.n_blocks):
+            model._visit(b)
+    print(json.dumps({"precision": model.precision, "digits": int(model.values.shape[0]),
+                      "seconds": time.perf_counter() - t0,
+                      "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+
+
+def peak_memory() -> dict:
+    """Peak resident memory of :func:`_memory_probe` in a fresh interpreter."""
+    return _child("from sim.benchmarks import _memory_probe; _memory_probe()")
 
 
 def schedule_work() -> list[dict]:
@@ -267,22 +463,46 @@ def _table(rows: list[dict], keys: list[str]) -> str:
 
 
 def main(argv=None) -> int:
-    """``python -m sim.benchmarks [--out DIR] [--repeat N]``; returns the exit status."""
+    """``python -m sim.benchmarks [--out DIR] [--repeat N] [--reference-plans]``."""
     ap = argparse.ArgumentParser(prog="python -m sim.benchmarks",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="build/bench")
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--reference-plans", action="store_true",
+                    help="also run the whole plans on the numpy reference (minutes)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    speed = iteration_speed(args.repeat)
+    compiled = compile_times()
+    kernels.warm_up()
+    const, sat = iteration_block()
+    # The one float64 baseline of the whole run.
+    t_float = float64_iteration_time(const, sat, repeat=args.repeat * 100, min_time=1.0)
+    speed = iteration_speed(args.repeat, t_float)
+    plans = whole_plans(args.reference_plans)
+    memory = peak_memory()
     work = schedule_work()
-    (out / "bench.json").write_text(json.dumps({"iteration": speed, "schedule": work},
-                                               indent=2) + "\n")
+    (out / "bench.json").write_text(json.dumps(
+        {"float64_iteration_s": t_float, "iteration": speed, "compile": compiled,
+         "plans": plans, "memory": memory, "schedule": work}, indent=2) + "\n")
     c = DEFAULT
-    md = ["# Benchmarks", "", f"## One iteration of a {c.rows}x{c.cols} block (median)", "",
-          _table(speed, ["grid", "precision", "exact_ms", "float64_ms", "ratio_vs_float64",
-                         f"hardware_us_{CLOCK_MHZ}MHz"]),
+    md = ["# Benchmarks", "",
+          f"## One iteration of a {c.rows}x{c.cols} block (median CPU time)", "",
+          f"float64 numpy Jacobi, the one baseline of this run: {t_float * 1e3:.4f} ms. "
+          f"exact = compiled kernel per iteration of a visit of I = {c.iters}; single visit = "
+          "a whole call of one iteration; numpy = the reference's update alone (the golden "
+          "model before the kernel).", "",
+          _table(speed, ["grid", "precision", "float64_ms", "numpy_ms", "numpy_ratio",
+                         "exact_ms", "ratio_vs_float64", "single_visit_ms",
+                         "single_visit_ratio", f"hardware_us_{CLOCK_MHZ}MHz"]),
+          "", "## Compile time of the kernel (fresh interpreter, apart from the runs)", "",
+          _table([compiled], ["compile_s", "compile_cpu_s", "cached_s", "cached_cpu_s",
+                              "import_s"]),
+          "", "## Whole `harmonic plan` runs", "",
+          _table(plans, ["plan", "kernel", "wall_s", "cpu_s", "status", "precision", "sweeps",
+                         "block_iterations", "progress_lines"]),
+          "", "## Peak memory, 512x512 map at 4096 bits (2x2 blocks of 258x258)", "",
+          _table([memory], ["precision", "digits", "seconds", "peak_mb"]),
           "", f"## Blocks + increasing precision (I = {c.iters}, arithmetic to {c.pmax}) vs "
           f"plain Jacobi at {c.pmax}",
           "", _table(work, ["map", "array", "blocks", "final_precision", "block_iterations",
