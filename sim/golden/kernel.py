@@ -88,21 +88,18 @@ def _stuck_row(flags, cm, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _iteration(src, dst, cmask, smask, top, want_stuck, mask):  # pragma: no cover - compiled
-    """One Jacobi iteration of the interior of padded ``src`` into ``dst``.
+def _iteration(src, dst, cmask, smask, top):  # pragma: no cover - compiled
+    """One Jacobi iteration of the interior of padded ``src`` into ``dst``; returns changed.
 
-    ``cmask``/``smask`` are all-ones words where a node is constant/a goal, ``top`` the top
-    digit of a goal's value. With ``want_stuck`` the stuck test runs on ``src`` in the same
-    pass (as the hardware's comparator during the update) and fills ``mask`` (0/1 bytes,
-    interior shape). Returns ``(changed, stuck_count)``.
+    ``src`` and ``dst`` hold 32-bit digits (``uint32``), summed in 64 bits. ``cmask``/
+    ``smask`` are all-ones words where a node is constant/a goal, ``top`` the top digit of a
+    goal's value. (The stuck test is a pass of its own: fused here it slowed this loop.)
     """
     L, R2, C2 = src.shape
     C = C2 - 2
     carry = np.empty(C, np.uint64)
     low = np.empty(C, np.uint64)
-    flags = np.zeros((4, C), np.uint8)
-    diff = np.uint32(0)
-    n_stuck = 0
+    diff = _ZERO
     for i in range(R2 - 2):
         cm = cmask[i]
         sm = smask[i]
@@ -112,9 +109,6 @@ def _iteration(src, dst, cmask, smask, top, want_stuck, mask):  # pragma: no cov
                  + np.uint64(c[j + 2]))
             carry[j] = t >> _SHIFT
             low[j] = t & _MASK
-        if want_stuck:
-            flags[:] = 0
-            _compare_digit(n, c, s, flags)
         for d in range(1, L):
             n, c, s = src[d, i], src[d, i + 1], src[d, i + 2]
             old, out = src[d - 1, i + 1], dst[d - 1, i + 1]
@@ -124,21 +118,17 @@ def _iteration(src, dst, cmask, smask, top, want_stuck, mask):  # pragma: no cov
                 lo = t & _MASK
                 carry[j] = t >> _SHIFT
                 v = (low[j] >> _TWO) | ((lo & _LOW2) << _UP)
-                v = np.uint32((v & ~cm[j]) | (sm[j] & _MASK))
-                diff |= v ^ old[j + 1]
-                out[j + 1] = v
+                v32 = np.uint32((v & ~cm[j]) | (sm[j] & _MASK))
+                diff |= np.uint64(v32 ^ old[j + 1])
+                out[j + 1] = v32
                 low[j] = lo
-            if want_stuck:
-                _compare_digit(n, c, s, flags)
         old, out = src[L - 1, i + 1], dst[L - 1, i + 1]
         for j in range(C):
             v = (low[j] >> _TWO) | ((carry[j] & _LOW2) << _UP)
-            v = np.uint32((v & ~cm[j]) | (sm[j] & top))
-            diff |= v ^ old[j + 1]
-            out[j + 1] = v
-        if want_stuck:
-            n_stuck += _stuck_row(flags, cm, mask[i])
-    return diff != np.uint32(0), n_stuck
+            v32 = np.uint32((v & ~cm[j]) | (sm[j] & top))
+            diff |= np.uint64(v32 ^ old[j + 1])
+            out[j + 1] = v32
+    return diff != _ZERO
 
 
 @numba.njit(cache=True, nogil=True)
@@ -160,22 +150,20 @@ def _iterate(a, b, cmask, smask, top, iters, mask, stuck_when_changed):  # pragm
     """Up to ``iters`` iterations between padded buffers ``a`` and ``b`` (same halo), stopping
     after the first that changes nothing, and the stuck test of ``a`` (into ``mask``).
 
-    The stuck test runs within the first iteration, or, unless ``stuck_when_changed``, only
-    when that iteration changed nothing (the count is then -1 for a visit that changed).
+    The stuck test runs before the first iteration, or, unless ``stuck_when_changed``, only
+    when that iteration changed nothing (then on the same values; the count is -1 for a
+    visit that changed).
     Returns ``(iterations, first_changed, stuck_count, result_in_b)``.
     """
     first = False
-    n_stuck = -1
+    n_stuck = _stuck_pass(a, cmask, mask) if stuck_when_changed else -1
     it = 0
     in_b = False
     while it < iters:
         if in_b:
-            changed, _ = _iteration(b, a, cmask, smask, top, False, mask)
+            changed = _iteration(b, a, cmask, smask, top)
         else:
-            fused = it == 0 and stuck_when_changed
-            changed, k = _iteration(a, b, cmask, smask, top, fused, mask)
-            if fused:
-                n_stuck = k
+            changed = _iteration(a, b, cmask, smask, top)
         in_b = not in_b
         it += 1
         if it == 1:
@@ -420,8 +408,7 @@ class NumbaKernel(Kernel):
         src = np.ascontiguousarray(grid, dtype=np.uint32)
         dst = src.copy()
         cmask, smask = _masks_of(const, sat)
-        _iteration(src, dst, cmask, smask, _top_digit(precision), False,
-                   np.empty(const.shape, np.uint8))
+        _iteration(src, dst, cmask, smask, _top_digit(precision))
         return dst[:, 1:-1, 1:-1].astype(np.uint64)
 
     def stuck(self, grid, const):
