@@ -26,7 +26,7 @@ def _random_digits(rng, precision, shape, *, high=False):
     if high:
         return bignum.ones(precision, shape)
     d = rng.integers(0, 2**32, size=(L, *shape), dtype=np.uint64)
-    d[-1] &= kernel._top_digit(precision)
+    d[-1] &= np.uint64((1 << (precision - 32 * (L - 1))) - 1)
     # Leading zero digits are the common case far from a goal: zero some nodes' top part.
     cut = rng.integers(0, L + 1, size=shape)
     d[np.arange(L).reshape((L,) + (1,) * len(shape)) >= cut[None]] = 0

@@ -7,13 +7,13 @@ borders) and plain Jacobi on a whole grid. Two kernels compute the same thing:
 
 - ``"numpy"``, the reference: whole-array :mod:`sim.golden.bignum` operations, one Python
   step per iteration (:mod:`sim.golden.update`);
-- ``"numba"``, the fast path: the same 32-bit digits (least significant first,
-  ``(digits, rows, cols)``) in loops compiled by numba, every iteration of a visit in one
-  call, the carries rippled digit by digit per row (LSB first, as the hardware's serial
-  adder) so that no temporary grid is made. The block being computed is copied into two
-  ``uint32`` buffers (half the memory traffic of the model's ``uint64`` lanes) that the
-  iterations alternate between. Compiled code is cached on
-  disk (``cache=True``), so only the first run on a machine pays the compile time.
+- ``"numba"``, the fast path: loops compiled by numba, every iteration of a visit in one
+  call. The block being computed is packed into 62-bit words (``uint64``: four words and a
+  carry still fit, and a value takes about half as many words as 32-bit digits) in two
+  buffers that the iterations alternate between, then unpacked into the model's digits.
+  Carries ripple word by word per row (LSB first, as the hardware's serial adder), so no
+  temporary grid is made. Compiled code is cached on disk (``cache=True``): only the first
+  run on a machine pays the compile time.
 
 The tests run both on the same problems and assert equality (``tests/test_kernel.py``).
 ``HARMONIC_KERNEL=numpy`` selects the reference everywhere; :func:`get` by name.
@@ -34,31 +34,110 @@ __all__ = ["KERNELS", "DEFAULT_KERNEL", "Kernel", "NumpyKernel", "NumbaKernel", 
            "jacobi", "stuck_mask", "warm_up"]
 
 _MASK = np.uint64((1 << bignum.DIGIT_BITS) - 1)
-_SHIFT = np.uint64(bignum.DIGIT_BITS)
 _LOW2 = np.uint64(3)
 _TWO = np.uint64(2)
-_UP = np.uint64(bignum.DIGIT_BITS - 2)
 _ZERO = np.uint64(0)
 _ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
-def _top_digit(precision: int) -> np.uint64:
-    """Most significant digit of ``2**precision - 1`` (a goal)."""
-    top = precision - bignum.DIGIT_BITS * (bignum.n_digits(precision) - 1)
-    return np.uint64((1 << top) - 1)
-
-
 # -- compiled loops -------------------------------------------------------------------------
-# Rows of the padded grid are walked one at a time: for every digit, LSB first, the four
-# neighbours' digits and a carry per column are summed; output digit d-1 is complete once
-# digit d's two low bits are known (the divide by 4), as in the node's serial adder.
+# The compiled loops work on 62-bit words (uint64, least significant first): four words and a
+# carry still fit 64 bits, and a value takes about half as many words as 32-bit digits. A
+# visit packs its block and border into words and unpacks the result (_pack, _unpack). Rows
+# of a padded grid are walked one at a time: for every word, LSB first, the four neighbours'
+# words and each column's previous partial sum are added; output word k is complete once
+# word k+1's two low bits are known (the divide by 4), as in the node's serial adder.
+_WORD = 62
+_WMASK = np.uint64((1 << _WORD) - 1)
+_WSHIFT = np.uint64(_WORD)
+_WUP = np.uint64(_WORD - 2)
+
+
+def n_words(precision: int) -> int:
+    """62-bit words of a value of ``precision`` bits."""
+    return max(1, -(-precision // _WORD))
+
+
+def _top_word(precision: int) -> np.uint64:
+    """Most significant word of ``2**precision - 1`` (a goal)."""
+    return np.uint64((1 << (precision - _WORD * (n_words(precision) - 1))) - 1)
+
+
+@numba.njit(cache=True, nogil=True)
+def _pack(src, dst):  # pragma: no cover - compiled
+    """32-bit digits ``src`` (digits, n) into 62-bit words ``dst`` (words, n)."""
+    L32, n = src.shape
+    for k in range(dst.shape[0]):
+        q, r = divmod(_WORD * k, 32)
+        for j in range(n):
+            v = src[q, j] >> np.uint64(r)
+            if q + 1 < L32:
+                v |= src[q + 1, j] << np.uint64(32 - r)
+            if r > 2 and q + 2 < L32:
+                v |= src[q + 2, j] << np.uint64(64 - r)
+            dst[k, j] = v & _WMASK
+
+
+@numba.njit(cache=True, nogil=True)
+def _unpack(src, dst):  # pragma: no cover - compiled
+    """62-bit words ``src`` (words, n) into 32-bit digits ``dst`` (digits, n)."""
+    W, n = src.shape
+    for q in range(dst.shape[0]):
+        k, r = divmod(32 * q, _WORD)
+        for j in range(n):
+            v = src[k, j] >> np.uint64(r)
+            if r > _WORD - 32 and k + 1 < W:
+                v |= src[k + 1, j] << np.uint64(_WORD - r)
+            dst[q, j] = v & _MASK
+
+
+@numba.njit(cache=True, nogil=True)
+def _iteration(src, dst, keep, goal, top):  # pragma: no cover - compiled
+    """One Jacobi iteration of the interior of padded ``src`` into ``dst`` (62-bit words);
+    returns whether a node changed.
+
+    ``keep`` is all ones where a node is free, ``goal`` all ones where it is a goal, ``top``
+    the top word of a goal's value. (The stuck test is a pass of its own: fused here it
+    slowed this loop.)
+    """
+    W, R2, C2 = src.shape
+    C = C2 - 2
+    prev = np.empty(C, np.uint64)  # last word's sum: its low 62 bits and the carry above
+    diff = _ZERO
+    for i in range(R2 - 2):
+        kp = keep[i]
+        gl = goal[i]
+        n, c, s = src[0, i], src[0, i + 1], src[0, i + 2]
+        for j in range(C):
+            prev[j] = n[j + 1] + s[j + 1] + c[j] + c[j + 2]
+        for d in range(1, W):
+            n, c, s = src[d, i], src[d, i + 1], src[d, i + 2]
+            old, out = src[d - 1, i + 1], dst[d - 1, i + 1]
+            for j in range(C):
+                p = prev[j]
+                t = n[j + 1] + s[j + 1] + c[j] + c[j + 2] + (p >> _WSHIFT)
+                v = ((p & _WMASK) >> _TWO) | ((t & _LOW2) << _WUP)
+                v = (v & kp[j]) | (gl[j] & _WMASK)
+                diff |= v ^ old[j + 1]
+                out[j + 1] = v
+                prev[j] = t
+        old, out = src[W - 1, i + 1], dst[W - 1, i + 1]
+        for j in range(C):
+            p = prev[j]
+            v = ((p & _WMASK) >> _TWO) | (((p >> _WSHIFT) & _LOW2) << _WUP)
+            v = (v & kp[j]) | (gl[j] & top)
+            diff |= v ^ old[j + 1]
+            out[j + 1] = v
+    return diff != _ZERO
+
+
 @numba.njit(cache=True, nogil=True)
 def _compare_digit(n, c, s, flags):  # pragma: no cover - compiled
-    """One digit of the four serial comparisons "neighbour > centre", LSB first.
+    """One word of the four serial comparisons "neighbour > centre", LSB first.
 
     ``flags[k, j]`` (0/1 bytes, so that the loop vectorises) is whether neighbour k (N, S,
-    E, W) of column j is greater on the digits seen so far: a differing digit decides, an
-    equal one keeps the verdict of the lower digits.
+    E, W) of column j is greater on the words seen so far: a differing word decides, an
+    equal one keeps the verdict of the lower words.
     """
     for j in range(flags.shape[1]):
         x = c[j + 1]
@@ -73,171 +152,104 @@ def _compare_digit(n, c, s, flags):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _stuck_row(flags, cm, out):  # pragma: no cover - compiled
-    """Stuck nodes of a row from its comparison flags: free and no neighbour greater.
-
-    Writes 0/1 into ``out`` and returns the row's count.
-    """
-    count = 0
-    for j in range(flags.shape[1]):
-        st = (np.uint8(cm[j] == _ZERO)
-              & ~(flags[0, j] | flags[1, j] | flags[2, j] | flags[3, j]) & np.uint8(1))
-        out[j] = st
-        count += st
-    return count
-
-
-@numba.njit(cache=True, nogil=True)
-def _iteration(src, dst, cmask, smask, top):  # pragma: no cover - compiled
-    """One Jacobi iteration of the interior of padded ``src`` into ``dst``; returns changed.
-
-    ``src`` and ``dst`` hold 32-bit digits (``uint32``), summed in 64 bits. ``cmask``/
-    ``smask`` are all-ones words where a node is constant/a goal, ``top`` the top digit of a
-    goal's value. (The stuck test is a pass of its own: fused here it slowed this loop.)
-    """
-    L, R2, C2 = src.shape
+def _stuck_pass(src, keep, mask):  # pragma: no cover - compiled
+    """Stuck nodes of padded ``src``: free, no strictly greater neighbour (fills ``mask``
+    with 0/1, returns the count)."""
+    W, R2, C2 = src.shape
     C = C2 - 2
-    carry = np.empty(C, np.uint64)
-    low = np.empty(C, np.uint64)
-    diff = _ZERO
-    for i in range(R2 - 2):
-        cm = cmask[i]
-        sm = smask[i]
-        n, c, s = src[0, i], src[0, i + 1], src[0, i + 2]
-        for j in range(C):
-            t = (np.uint64(n[j + 1]) + np.uint64(s[j + 1]) + np.uint64(c[j])
-                 + np.uint64(c[j + 2]))
-            carry[j] = t >> _SHIFT
-            low[j] = t & _MASK
-        for d in range(1, L):
-            n, c, s = src[d, i], src[d, i + 1], src[d, i + 2]
-            old, out = src[d - 1, i + 1], dst[d - 1, i + 1]
-            for j in range(C):
-                t = (np.uint64(n[j + 1]) + np.uint64(s[j + 1]) + np.uint64(c[j])
-                     + np.uint64(c[j + 2]) + carry[j])
-                lo = t & _MASK
-                carry[j] = t >> _SHIFT
-                v = (low[j] >> _TWO) | ((lo & _LOW2) << _UP)
-                v32 = np.uint32((v & ~cm[j]) | (sm[j] & _MASK))
-                diff |= np.uint64(v32 ^ old[j + 1])
-                out[j + 1] = v32
-                low[j] = lo
-        old, out = src[L - 1, i + 1], dst[L - 1, i + 1]
-        for j in range(C):
-            v = (low[j] >> _TWO) | ((carry[j] & _LOW2) << _UP)
-            v32 = np.uint32((v & ~cm[j]) | (sm[j] & top))
-            diff |= np.uint64(v32 ^ old[j + 1])
-            out[j + 1] = v32
-    return diff != _ZERO
-
-
-@numba.njit(cache=True, nogil=True)
-def _stuck_pass(src, cmask, mask):  # pragma: no cover - compiled
-    """The stuck test alone on padded ``src`` (fills ``mask``, returns the count)."""
-    L, R2, C2 = src.shape
-    flags = np.zeros((4, C2 - 2), np.uint8)
+    flags = np.zeros((4, C), np.uint8)
     n_stuck = 0
     for i in range(R2 - 2):
         flags[:] = 0
-        for d in range(L):
+        for d in range(W):
             _compare_digit(src[d, i], src[d, i + 1], src[d, i + 2], flags)
-        n_stuck += _stuck_row(flags, cmask[i], mask[i])
+        kp = keep[i]
+        row = mask[i]
+        for j in range(C):
+            st = (np.uint8(kp[j] != _ZERO)
+                  & ~(flags[0, j] | flags[1, j] | flags[2, j] | flags[3, j]) & np.uint8(1))
+            row[j] = st
+            n_stuck += st
     return n_stuck
 
 
 @numba.njit(cache=True, nogil=True)
-def _iterate(a, b, cmask, smask, top, iters, mask, stuck_when_changed):  # pragma: no cover
+def _iterate(a, b, keep, goal, top, iters, mask, stuck_when_changed):  # pragma: no cover
     """Up to ``iters`` iterations between padded buffers ``a`` and ``b`` (same halo), stopping
     after the first that changes nothing, and the stuck test of ``a`` (into ``mask``).
 
     The stuck test runs before the first iteration, or, unless ``stuck_when_changed``, only
     when that iteration changed nothing (then on the same values; the count is -1 for a
-    visit that changed).
-    Returns ``(iterations, first_changed, stuck_count, result_in_b)``.
+    visit that changed). Returns ``(iterations, first_changed, stuck_count, result_in_b)``.
     """
     first = False
-    n_stuck = _stuck_pass(a, cmask, mask) if stuck_when_changed else -1
+    n_stuck = _stuck_pass(a, keep, mask) if stuck_when_changed else -1
     it = 0
     in_b = False
     while it < iters:
         if in_b:
-            changed = _iteration(b, a, cmask, smask, top)
+            changed = _iteration(b, a, keep, goal, top)
         else:
-            changed = _iteration(a, b, cmask, smask, top)
+            changed = _iteration(a, b, keep, goal, top)
         in_b = not in_b
         it += 1
         if it == 1:
             first = changed
             if not changed and not stuck_when_changed:
-                n_stuck = _stuck_pass(a, cmask, mask)
+                n_stuck = _stuck_pass(a, keep, mask)
         if not changed:
             break
     return it, first, n_stuck, in_b
 
 
 @numba.njit(cache=True, nogil=True)
-def _masks(const, sat, r0, c0, rows, cols, cmask, smask):  # pragma: no cover - compiled
-    """All-ones words where the block's nodes are constant / goals."""
+def _masks(const, sat, r0, c0, keep, goal):  # pragma: no cover - compiled
+    """All-ones words where the block's nodes (from ``r0, c0``) are free / goals."""
+    rows, cols = keep.shape
     for i in range(rows):
         for j in range(cols):
-            cmask[i, j] = _ALL if const[r0 + i, c0 + j] else _ZERO
-            smask[i, j] = _ALL if sat[r0 + i, c0 + j] else _ZERO
-
-
-@numba.njit(cache=True, nogil=True)
-def _copy_row(src, s0, dst, d0, n):  # pragma: no cover - compiled
-    """``dst[d0:d0 + n] = src[s0:s0 + n]`` on 1-D rows."""
-    for j in range(n):
-        dst[d0 + j] = src[s0 + j]
-
-
-@numba.njit(cache=True, nogil=True)
-def _halo(plane, north, south, west, east):  # pragma: no cover - compiled
-    """The border of one digit plane of a padded block (corners 0: no node reads them)."""
-    rows, cols = plane.shape[0] - 2, plane.shape[1] - 2
-    plane[0, 0] = plane[0, cols + 1] = _ZERO
-    plane[rows + 1, 0] = plane[rows + 1, cols + 1] = _ZERO
-    _copy_row(north, 0, plane[0], 1, cols)
-    _copy_row(south, 0, plane[rows + 1], 1, cols)
-    for i in range(rows):
-        plane[i + 1, 0] = west[i]
-        plane[i + 1, cols + 1] = east[i]
+            keep[i, j] = _ZERO if const[r0 + i, c0 + j] else _ALL
+            goal[i, j] = _ALL if sat[r0 + i, c0 + j] else _ZERO
 
 
 @numba.njit(cache=True, nogil=True)
 def _visit(values, north, south, west, east, const, sat, bi, bj, rows, cols, iters, top,
-           stuck_when_changed, a, b, cmask, smask, mask):  # pragma: no cover - compiled
+           stuck_when_changed, a, b, keep, goal, mask):  # pragma: no cover - compiled
     """A whole block visit: gather block and border, iterate, scatter values and edges.
 
     Returns ``(iterations, first_changed, stuck_count)``; the stuck count is that of the
     first iteration's input, as the control unit sums it (-1: not computed, see
     :func:`_iterate`).
     """
-    L = values.shape[0]
     nbr, nbc = north.shape[1], north.shape[2]
     r0, c0 = bi * rows, bj * cols
-    _masks(const, sat, r0, c0, rows, cols, cmask, smask)
-    for d in range(L):
-        _halo(a[d], north[d, bi, bj], south[d, bi, bj], west[d, bi, bj], east[d, bi, bj])
-        _halo(b[d], north[d, bi, bj], south[d, bi, bj], west[d, bi, bj], east[d, bi, bj])
-        for i in range(rows):
-            _copy_row(values[d, r0 + i], c0, a[d, i + 1], 1, cols)
-    it, first, n_stuck, in_b = _iterate(a, b, cmask, smask, top, iters, mask,
+    _masks(const, sat, r0, c0, keep, goal)
+    a[:, 0, :] = _ZERO  # the corners: no node reads them
+    a[:, rows + 1, :] = _ZERO
+    _pack(north[:, bi, bj, :], a[:, 0, 1:cols + 1])
+    _pack(south[:, bi, bj, :], a[:, rows + 1, 1:cols + 1])
+    _pack(west[:, bi, bj, :], a[:, 1:rows + 1, 0])
+    _pack(east[:, bi, bj, :], a[:, 1:rows + 1, cols + 1])
+    for i in range(rows):
+        _pack(values[:, r0 + i, c0:c0 + cols], a[:, i + 1, 1:cols + 1])
+    b[:, 0, :] = a[:, 0, :]
+    b[:, rows + 1, :] = a[:, rows + 1, :]
+    b[:, 1:rows + 1, 0] = a[:, 1:rows + 1, 0]
+    b[:, 1:rows + 1, cols + 1] = a[:, 1:rows + 1, cols + 1]
+    it, first, n_stuck, in_b = _iterate(a, b, keep, goal, top, iters, mask,
                                         stuck_when_changed)
     res = b if in_b else a
-    for d in range(L):
-        for i in range(rows):
-            _copy_row(res[d, i + 1], 1, values[d, r0 + i], c0, cols)
-        # Long-range links: this block's edges go to the opposite borders of its neighbours.
-        if bi + 1 < nbr:
-            _copy_row(res[d, rows], 1, north[d, bi + 1, bj], 0, cols)
-        if bi > 0:
-            _copy_row(res[d, 1], 1, south[d, bi - 1, bj], 0, cols)
-        for i in range(rows):
-            if bj + 1 < nbc:
-                west[d, bi, bj + 1, i] = res[d, i + 1, cols]
-            if bj > 0:
-                east[d, bi, bj - 1, i] = res[d, i + 1, 1]
+    for i in range(rows):
+        _unpack(res[:, i + 1, 1:cols + 1], values[:, r0 + i, c0:c0 + cols])
+    # Long-range links: this block's edges go to the opposite borders of its neighbours.
+    if bi + 1 < nbr:
+        _unpack(res[:, rows, 1:cols + 1], north[:, bi + 1, bj, :])
+    if bi > 0:
+        _unpack(res[:, 1, 1:cols + 1], south[:, bi - 1, bj, :])
+    if bj + 1 < nbc:
+        _unpack(res[:, 1:rows + 1, cols], west[:, bi, bj + 1, :])
+    if bj > 0:
+        _unpack(res[:, 1:rows + 1, 1], east[:, bi, bj - 1, :])
     return it, first, n_stuck
 
 
@@ -359,16 +371,10 @@ class NumpyKernel(Kernel):
         return jacobi_numpy(const, sat, precision, start=start, max_iterations=max_iterations)
 
 
-def _masks_of(const, sat):
-    """All-ones words where nodes are constant / goals (uint64 grids)."""
-    return (np.where(const, _ALL, _ZERO).astype(np.uint64),
-            np.where(sat, _ALL, _ZERO).astype(np.uint64))
-
-
 class NumbaKernel(Kernel):
     """The fast path: the loops of this module compiled by numba, one call per visit.
 
-    Keeps one pair of work buffers (the shape of the last visit's padded block), so a run
+    Keeps one set of work buffers (the shape of the last visit's padded block), so a run
     allocates them once.
     """
 
@@ -378,12 +384,12 @@ class NumbaKernel(Kernel):
         self._work_key = None
         self._work = None
 
-    def _buffers(self, L: int, rows: int, cols: int):
-        key = (L, rows, cols)
+    def _buffers(self, words: int, rows: int, cols: int):
+        key = (words, rows, cols)
         if self._work_key != key:
-            self._work = None  # let the old pair go before the new one is made
-            self._work = (np.empty((L, rows + 2, cols + 2), np.uint32),
-                          np.empty((L, rows + 2, cols + 2), np.uint32),
+            self._work = None  # let the old set go before the new one is made
+            self._work = (np.empty((words, rows + 2, cols + 2), np.uint64),
+                          np.empty((words, rows + 2, cols + 2), np.uint64),
                           np.empty((rows, cols), np.uint64), np.empty((rows, cols), np.uint64),
                           np.empty((rows, cols), np.uint8))
             self._work_key = key
@@ -397,44 +403,64 @@ class NumbaKernel(Kernel):
         rows, cols = shape
         it, first, n_stuck = _visit(*work, np.ascontiguousarray(const, dtype=np.bool_),
                                     np.ascontiguousarray(sat, dtype=np.bool_), bi, bj, rows,
-                                    cols, iters, _top_digit(precision), stuck_when_changed,
-                                    *self._buffers(values.shape[0], rows, cols))
+                                    cols, iters, _top_word(precision), stuck_when_changed,
+                                    *self._buffers(n_words(precision), rows, cols))
         for orig, w in zip(arrays, work):
             if w is not orig:
                 orig[...] = w
         return int(it), bool(first), (None if n_stuck < 0 else int(n_stuck))
 
+    @staticmethod
+    def _words(digits, precision: int) -> np.ndarray:
+        """A grid of 32-bit digits as 62-bit words (same grid shape)."""
+        digits = np.ascontiguousarray(digits, dtype=np.uint64)
+        out = np.empty((n_words(precision), *digits.shape[1:]), np.uint64)
+        _pack(digits.reshape(digits.shape[0], -1), out.reshape(out.shape[0], -1))
+        return out
+
+    @staticmethod
+    def _digits(words, precision: int) -> np.ndarray:
+        """62-bit words back to 32-bit digits."""
+        words = np.ascontiguousarray(words)
+        out = np.empty((bignum.n_digits(precision), *words.shape[1:]), np.uint64)
+        _unpack(words.reshape(words.shape[0], -1), out.reshape(out.shape[0], -1))
+        return out
+
+    @staticmethod
+    def _flags(const, sat):
+        c = np.asarray(const, dtype=bool)
+        return (np.where(c, _ZERO, _ALL).astype(np.uint64),
+                np.where(np.asarray(sat, dtype=bool), _ALL, _ZERO).astype(np.uint64))
+
     def update(self, grid, const, sat, precision):
-        src = np.ascontiguousarray(grid, dtype=np.uint32)
+        src = self._words(grid, precision)
         dst = src.copy()
-        cmask, smask = _masks_of(const, sat)
-        _iteration(src, dst, cmask, smask, _top_digit(precision))
-        return dst[:, 1:-1, 1:-1].astype(np.uint64)
+        keep, goal = self._flags(const, sat)
+        _iteration(src, dst, keep, goal, _top_word(precision))
+        return self._digits(dst[:, 1:-1, 1:-1], precision)
 
     def stuck(self, grid, const):
-        src = np.ascontiguousarray(grid, dtype=np.uint32)
-        cmask, _ = _masks_of(const, const)
-        mask = np.zeros(const.shape, np.uint8)
-        _stuck_pass(src, cmask, mask)
+        # Any precision that holds the digits: comparisons do not depend on it.
+        src = self._words(grid, bignum.DIGIT_BITS * grid.shape[0])
+        keep, _ = self._flags(const, const)
+        mask = np.zeros(np.shape(const), np.uint8)
+        _stuck_pass(src, keep, mask)
         return mask.astype(bool)
 
     def jacobi(self, const, sat, precision, *, start=None, max_iterations=None):
         const = np.asarray(const, dtype=bool)
         sat = np.asarray(sat, dtype=bool)
-        cv = const_value(sat, precision)
-        v = np.where(const[None], cv, 0).astype(np.uint64) if start is None else start
-        L, (rows, cols) = v.shape[0], const.shape
-        a = np.zeros((L, rows + 2, cols + 2), np.uint32)
-        a[:, 1:-1, 1:-1] = v
+        if start is None:
+            start = np.where(const[None], const_value(sat, precision), 0).astype(np.uint64)
+        a = np.pad(self._words(start, precision), ((0, 0), (1, 1), (1, 1)))
         b = a.copy()
-        del v, cv
-        cmask, smask = _masks_of(const, sat)
+        keep, goal = self._flags(const, sat)
         limit = np.iinfo(np.int64).max if max_iterations is None else int(max_iterations)
         if limit <= 0:
-            return a[:, 1:-1, 1:-1].astype(np.uint64), 0
-        it, _, _, in_b = _iterate(a, b, cmask, smask, _top_digit(precision), limit,
+            return self._digits(a[:, 1:-1, 1:-1], precision), 0
+        it, _, _, in_b = _iterate(a, b, keep, goal, _top_word(precision), limit,
                                   np.empty(const.shape, np.uint8), False)
-        return (b if in_b else a)[:, 1:-1, 1:-1].astype(np.uint64), int(it)
+        return self._digits((b if in_b else a)[:, 1:-1, 1:-1], precision), int(it)
 
 
 def jacobi_numpy(const, sat, precision, *, start=None, max_iterations=None):
