@@ -133,22 +133,27 @@ def exact_iteration_time(const, sat, precision: int, *, repeat: int, min_time: f
 
     The grid is one block; a visit of ``iters`` iterations is one call of the kernel
     (:meth:`sim.golden.kernel.Kernel.visit`, as the golden model calls it: border gathered,
-    values and edges written back, stuck test when nothing changed). Timed from the values
-    after 50 iterations, so that the digits are not all zero; every call continues from the
-    last (far from the fixed point, so every visit runs all ``iters`` iterations).
+    values and edges written back, stuck test only when nothing changed). Every timed call
+    starts from the values after 50 iterations (restored before each, untimed): digits not
+    all zero, far from the fixed point, so every visit runs all ``iters`` iterations.
     """
     k = kernels.get(kernel)
-    v, _ = k.jacobi(const, sat, precision, max_iterations=50)
-    L, (rows, cols) = v.shape[0], const.shape
+    start, _ = k.jacobi(const, sat, precision, max_iterations=50)
+    L, (rows, cols) = start.shape[0], const.shape
     borders = [np.zeros((L, 1, 1, n), np.uint64) for n in (cols, cols, rows, rows)]
-    done = []
-
-    def visit():
+    v = start.copy()
+    k.visit(v, *borders, const, sat, 0, 0, (rows, cols), iters, precision)  # warm-up
+    times = []
+    t_start = CPU()
+    while len(times) < repeat or CPU() - t_start < min_time:
+        v[...] = start
+        t0 = CPU()
         it, _, _ = k.visit(v, *borders, const, sat, 0, 0, (rows, cols), iters, precision,
                            stuck_when_changed=False)
-        done.append(it)
-    t = median_time(visit, repeat, min_time, CPU)
-    return t / statistics.median(done)
+        times.append((CPU() - t0) / it)
+        if it != iters:
+            raise RuntimeError(f"visit stopped after {it} of {iters} iterations")
+    return statistics.median(times)
 
 
 def reference_iteration_time(const, sat, precision: int, *, repeat: int,

@@ -92,6 +92,61 @@ def _unpack(src, dst):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
+def _pack_block(values, r0, c0, dst):  # pragma: no cover - compiled
+    """The block of 32-bit digits ``values[:, r0:, c0:]`` into the interior of padded
+    ``dst`` (62-bit words); the same as :func:`_pack` row by row, in contiguous loops."""
+    L32 = values.shape[0]
+    rows, cols = dst.shape[1] - 2, dst.shape[2] - 2
+    for k in range(dst.shape[0]):
+        q, r = divmod(_WORD * k, 32)
+        lo_shift = np.uint64(r)
+        mid_shift = np.uint64(32 - r)
+        hi_shift = np.uint64(64 - r) if r > 2 else np.uint64(0)
+        has_mid = q + 1 < L32
+        has_hi = r > 2 and q + 2 < L32
+        for i in range(rows):
+            # Row views from column 0, so that indices are plain j (vectorised loops).
+            out = dst[k, i + 1, 1:cols + 1]
+            a = values[q, r0 + i, c0:c0 + cols]
+            if has_hi:
+                m = values[q + 1, r0 + i, c0:c0 + cols]
+                h = values[q + 2, r0 + i, c0:c0 + cols]
+                for j in range(cols):
+                    out[j] = (((a[j] >> lo_shift) | (m[j] << mid_shift) | (h[j] << hi_shift))
+                              & _WMASK)
+            elif has_mid:
+                m = values[q + 1, r0 + i, c0:c0 + cols]
+                for j in range(cols):
+                    out[j] = ((a[j] >> lo_shift) | (m[j] << mid_shift)) & _WMASK
+            else:
+                for j in range(cols):
+                    out[j] = (a[j] >> lo_shift) & _WMASK
+
+
+@numba.njit(cache=True, nogil=True)
+def _unpack_block(src, values, r0, c0):  # pragma: no cover - compiled
+    """The interior of padded ``src`` (62-bit words) into the block ``values[:, r0:, c0:]``
+    of 32-bit digits; :func:`_unpack` in contiguous loops."""
+    W = src.shape[0]
+    rows, cols = src.shape[1] - 2, src.shape[2] - 2
+    for q in range(values.shape[0]):
+        k, r = divmod(32 * q, _WORD)
+        lo_shift = np.uint64(r)
+        hi_shift = np.uint64(_WORD - r)
+        has_hi = r > _WORD - 32 and k + 1 < W
+        for i in range(rows):
+            out = values[q, r0 + i, c0:c0 + cols]
+            a = src[k, i + 1, 1:cols + 1]
+            if has_hi:
+                h = src[k + 1, i + 1, 1:cols + 1]
+                for j in range(cols):
+                    out[j] = ((a[j] >> lo_shift) | (h[j] << hi_shift)) & _MASK
+            else:
+                for j in range(cols):
+                    out[j] = (a[j] >> lo_shift) & _MASK
+
+
+@numba.njit(cache=True, nogil=True)
 def _iteration(src, dst, keep, goal, top):  # pragma: no cover - compiled
     """One Jacobi iteration of the interior of padded ``src`` into ``dst`` (62-bit words);
     returns whether a node changed.
@@ -230,8 +285,7 @@ def _visit(values, north, south, west, east, const, sat, bi, bj, rows, cols, ite
     _pack(south[:, bi, bj, :], a[:, rows + 1, 1:cols + 1])
     _pack(west[:, bi, bj, :], a[:, 1:rows + 1, 0])
     _pack(east[:, bi, bj, :], a[:, 1:rows + 1, cols + 1])
-    for i in range(rows):
-        _pack(values[:, r0 + i, c0:c0 + cols], a[:, i + 1, 1:cols + 1])
+    _pack_block(values, r0, c0, a)
     b[:, 0, :] = a[:, 0, :]
     b[:, rows + 1, :] = a[:, rows + 1, :]
     b[:, 1:rows + 1, 0] = a[:, 1:rows + 1, 0]
@@ -239,8 +293,7 @@ def _visit(values, north, south, west, east, const, sat, bi, bj, rows, cols, ite
     it, first, n_stuck, in_b = _iterate(a, b, keep, goal, top, iters, mask,
                                         stuck_when_changed)
     res = b if in_b else a
-    for i in range(rows):
-        _unpack(res[:, i + 1, 1:cols + 1], values[:, r0 + i, c0:c0 + cols])
+    _unpack_block(res, values, r0, c0)
     # Long-range links: this block's edges go to the opposite borders of its neighbours.
     if bi + 1 < nbr:
         _unpack(res[:, rows, 1:cols + 1], north[:, bi + 1, bj, :])
