@@ -340,10 +340,12 @@ def compile_times() -> dict:
             "import_s": warm["import_s"]}
 
 
-def city_like_map() -> "generators.GridMap":
-    """The 256 x 256 map of the 16-block plan: rooms of 8 cells with doors of 2 (streets and
-    blocks; no city map is bundled)."""
-    return generators.rooms(256, 256, 8, door=2, seed=1)
+#: The 256 x 256 maps of the 16-block plans (no city map is bundled): rooms of 32 cells with
+#: doors of 4 (streets and blocks), and an empty room, the slowest to converge.
+PLAN_MAPS_256 = {
+    "rooms-256": lambda: generators.rooms(256, 256, 32, door=4, seed=1),
+    "empty-256": lambda: generators.empty_room(256, 256),
+}
 
 
 def _text_map(grid, path: Path) -> Path:
@@ -377,24 +379,28 @@ def plan_timing(args: list[str], kernel: str = "numba") -> dict:
 
 
 def whole_plans(reference: bool = False) -> list[dict]:
-    """The issue's two whole plans, compiled kernel (and the numpy reference if asked).
+    """The issue's whole plans on the compiled kernel (and the numpy reference if asked).
 
-    The bundled 512 x 512 map in 2 x 2 blocks of 258 x 258 (default pmax and schedule,
-    the first scenario's goal), and a 256 x 256 map at pmax 63 in 16 blocks of 66 x 72.
+    The bundled 512 x 512 map in 2 x 2 blocks of 258 x 258 (default pmax and schedule, the
+    first scenario's goal), and 256 x 256 maps (:data:`PLAN_MAPS_256`, a goal at the middle
+    free cell) at pmax 63 in 16 blocks of 66 x 72. The reference skips the empty room (its
+    2.3 million block iterations take the numpy reference many minutes).
     """
+    plans = [("random512-10-0 512x512, 2x2 blocks of 258x258",
+              [str(MAPS / "random512-10-0.map"), "--scen",
+               str(MAPS / "random512-10-0.map.scen"), "--limit", "1",
+               "--array", "258x258", "--blocks", "2x2"], True)]
+    out = []
     with tempfile.TemporaryDirectory() as tmp:
-        city = _text_map(city_like_map(), Path(tmp) / "rooms256.txt")
-        ys, xs = np.nonzero(city_like_map().free)
-        goal = f"{xs[len(xs) // 2]},{ys[len(xs) // 2]}"
-        plans = [("random512-10-0 512x512, 2x2 blocks of 258x258",
-                  [str(MAPS / "random512-10-0.map"), "--scen",
-                   str(MAPS / "random512-10-0.map.scen"), "--limit", "1",
-                   "--array", "258x258", "--blocks", "2x2", "-q"]),
-                 ("rooms 256x256, pmax 63, 4x4 blocks of 66x72",
-                  [str(city), "--goal", goal, "--pmax", "63", "--blocks", "4x4", "-q"])]
-        out = []
-        for name, args in plans:
-            for k in ("numba", "numpy") if reference else ("numba",):
+        for name, make in PLAN_MAPS_256.items():
+            grid = make()
+            ys, xs = np.nonzero(grid.free)
+            plans.append((f"{name}, pmax 63, 4x4 blocks of 66x72",
+                          [str(_text_map(grid, Path(tmp) / f"{name}.txt")), "--goal",
+                           f"{xs[len(xs) // 2]},{ys[len(xs) // 2]}", "--pmax", "63",
+                           "--blocks", "4x4"], name != "empty-256"))
+        for name, args, with_reference in plans:
+            for k in ("numba", "numpy") if reference and with_reference else ("numba",):
                 out.append({"plan": name, **plan_timing(args, k)})
     return out
 
