@@ -110,7 +110,8 @@ def test_schedule_independence(name, array, blocks, iters, schedule):
     cfg = HarmonicConfig(array=array, cluster=(3, 6), blocks=blocks, pmax=60, schedule=schedule,
                          iters=iters)
     problem, r = _run(free, goals, cfg)
-    plain, _ = golden.jacobi(problem.const, problem.sat, r.precision)
+    # The run (compiled kernel) against plain Jacobi of the numpy reference: two formulations.
+    plain, _ = golden.jacobi(problem.const, problem.sat, r.precision, kernel="numpy")
     assert np.array_equal(r.values, plain)
     if r.precision < schedule[-1]:
         assert r.status == "complete"
@@ -295,7 +296,8 @@ def test_random_event_mixes_terminate_at_a_fixed_point(seed):
     model = golden.GoldenModel(cfg, problem, events, max_sweeps=20000)
     r = model.run()
     assert _is_fixed_point(model.const, model.sat, r.values, r.precision)
-    assert r.stuck == int(golden.stuck_mask(r.values, model.const, r.precision).sum())
+    assert r.stuck == int(golden.stuck_mask(r.values, model.const, r.precision,
+                                            kernel="numpy").sum())
     assert r.status in ("complete", "incomplete")
 
 
