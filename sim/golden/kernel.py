@@ -293,7 +293,8 @@ def _visit(values, north, south, west, east, const, sat, bi, bj, rows, cols, ite
     it, first, n_stuck, in_b = _iterate(a, b, keep, goal, top, iters, mask,
                                         stuck_when_changed)
     res = b if in_b else a
-    _unpack_block(res, values, r0, c0)
+    if first:  # a visit that changed nothing leaves the block's values as they were
+        _unpack_block(res, values, r0, c0)
     # Long-range links: this block's edges go to the opposite borders of its neighbours.
     if bi + 1 < nbr:
         _unpack(res[:, rows, 1:cols + 1], north[:, bi + 1, bj, :])
