@@ -33,7 +33,8 @@ from gen.verilog import write_unit
 from hdl.params import HarmonicConfig
 from sim.paper import DEVICE, PAPER
 
-__all__ = ["SynthError", "yosys_command", "synth_xc4v", "synth_unit", "main"]
+__all__ = ["SynthError", "yosys_command", "count_cells", "synth_modules", "synth_xc4v",
+           "synth_unit", "main"]
 
 
 class SynthError(RuntimeError):
@@ -49,7 +50,8 @@ def yosys_command() -> list[str]:
             from None
 
 
-def _count(cells: dict) -> dict:
+def count_cells(cells: dict) -> dict:
+    """Resource counts of a ``{cell type: number}`` dict (keys as :func:`synth_xc4v` gives)."""
     lut = sum(n for t, n in cells.items() if t in ("LUT1", "LUT2", "LUT3", "LUT4", "INV"))
     ff = sum(n for t, n in cells.items() if t.startswith("FD"))
     ramb = sum(n for t, n in cells.items() if t.startswith("RAMB16"))
@@ -67,8 +69,9 @@ def _count(cells: dict) -> dict:
     }
 
 
-def synth_xc4v(verilog_path, top: str, *, timeout: float | None = 1800) -> dict:
-    """Synthesise ``verilog_path`` for Virtex-4 and count its cells.
+def synth_modules(verilog_path, top: str, *, timeout: float | None = 1800) -> dict:
+    """Synthesise ``verilog_path`` for Virtex-4, hierarchy kept, and return every module's
+    own cells.
 
     Parameters
     ----------
@@ -77,14 +80,14 @@ def synth_xc4v(verilog_path, top: str, *, timeout: float | None = 1800) -> dict:
     top : str
         Top module.
     timeout : float, optional
-        Seconds before giving up.
+        Seconds before giving up (None: no limit).
 
     Returns
     -------
     dict
-        ``lut4`` (LUT1..LUT4), ``ff`` (all FD* flip-flops), ``ramb16``, ``srl16e``, ``muxf``,
-        ``carry`` (MUXCY + XORCY), ``logic_cells`` (``max(LUT, FF + SRL16E)``, see the module
-        docstring), ``cells`` (every cell type), ``seconds``.
+        ``modules``: module name to ``{cell type: number}``, where a cell type that is itself a
+        module of the design counts instances of it; ``design``: the cell types of the whole
+        hierarchy as Yosys adds them up; ``seconds``.
     """
     src = Path(verilog_path).resolve()
     if not src.is_file():
@@ -109,11 +112,42 @@ def synth_xc4v(verilog_path, top: str, *, timeout: float | None = 1800) -> dict:
             raise SynthError(f"Yosys failed on {src}: "
                              f"{lines[-1] if lines else 'exit status ' + str(proc.returncode)}")
         report = json.loads(stat.read_text())
+
+    def plain(cells):
+        return {k[1:] if k.startswith("\\") else k: v for k, v in cells.items()}
+
+    modules = {name[1:] if name.startswith("\\") else name: plain(m.get("num_cells_by_type", {}))
+               for name, m in report["modules"].items()}
     design = report.get("design") or report["modules"][f"\\{top}"]
-    cells = {k.lstrip("\\"): v for k, v in design.get("num_cells_by_type", {}).items()}
-    out = _count(cells)
-    out["cells"] = cells
-    out["seconds"] = round(seconds, 1)
+    return {"modules": modules, "design": plain(design.get("num_cells_by_type", {})),
+            "seconds": round(seconds, 1)}
+
+
+def synth_xc4v(verilog_path, top: str, *, timeout: float | None = 1800) -> dict:
+    """Synthesise ``verilog_path`` for Virtex-4 and count its cells.
+
+    Parameters
+    ----------
+    verilog_path : path-like
+        Verilog source.
+    top : str
+        Top module.
+    timeout : float, optional
+        Seconds before giving up.
+
+    Returns
+    -------
+    dict
+        ``lut4`` (LUT1..LUT4), ``ff`` (all FD* flip-flops), ``ramb16``, ``srl16e``, ``muxf``,
+        ``carry`` (MUXCY + XORCY), ``logic_cells`` (``max(LUT, FF + SRL16E)``, see the module
+        docstring), ``cells`` (every cell type of the whole hierarchy), ``modules`` (every
+        module's own cells, :func:`synth_modules`), ``seconds``.
+    """
+    res = synth_modules(verilog_path, top, timeout=timeout)
+    out = count_cells(res["design"])
+    out["cells"] = res["design"]
+    out["modules"] = res["modules"]
+    out["seconds"] = res["seconds"]
     return out
 
 
@@ -164,6 +198,7 @@ def main(argv=None) -> int:
         return 2
     if args.json:
         result.pop("cells", None)
+        result.pop("modules", None)
         print(json.dumps(result, indent=2))
         return 0
     rows = [("LUT4 (LUT1..LUT4)", result["lut4"]), ("flip-flops", result["ff"]),

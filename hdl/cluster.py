@@ -49,10 +49,6 @@ class Cluster(wiring.Component):
         Top and bottom rows: ``tx`` = this cluster's edge bits, ``rx`` = the neighbours'.
     west, east : Out(EdgeLink(rows))
         Left and right columns, likewise.
-    sel : In(rows * cols)
-        Saturation orders, one per node (bit ``r * cols + c``).
-    sat : In(1)
-        Sat value for ``sel``.
     bits : Out(rows * cols)
         Every node's serial output bit (for the decision module).
     wbits : Out(rows * cols)
@@ -85,8 +81,6 @@ class Cluster(wiring.Component):
             "south": Out(EdgeLink(cols)),
             "west": Out(EdgeLink(rows)),
             "east": Out(EdgeLink(rows)),
-            "sel": In(n),
-            "sat": In(1),
             "bits": Out(n),
             "wbits": Out(n),
             "changed": Out(1),
@@ -146,8 +140,6 @@ class Cluster(wiring.Component):
                     node.ram.rdata.eq(rd.data[i]),
                     node.ram.ldata.eq(rb.data[i]),
                     node_wdata[i].eq(node.ram.wdata),
-                    node.sel.eq(self.sel[i]),
-                    node.sat_in.eq(self.sat),
                     node.north.bit.eq(out_bit(r - 1, c) if r > 0 else self.north.rx[c]),
                     node.south.bit.eq(out_bit(r + 1, c) if r + 1 < rows else self.south.rx[c]),
                     node.west.bit.eq(out_bit(r, c - 1) if c > 0 else self.west.rx[r]),

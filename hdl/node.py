@@ -11,13 +11,29 @@ cycles the node
   read address), which divides by 4;
 - **Stable**: compares the written bit with ``h_{k-2}`` (own bit delayed two cycles) and sets
   ``changed``;
-- **Maximum**: four LSB-first comparators :func:`hdl.serial.serial_greater` (neighbour >
-  self) during the same pass; ``stuck = ~const & ~(gt_N | gt_E | gt_S | gt_W)`` is latched
-  after the pass;
+- **Maximum**: one serial equality flag, "all four neighbour words equal the node's word",
+  during the same pass; ``stuck = ~const & equal`` is latched after the pass. This is the
+  paper's "no strictly greater neighbour" wherever the node did not change in the pass
+  (see below), which is the only place the control reads it;
 - **Mem and Saturation**: the constant flag and the Sat bit are registers loaded from the RAM
-  at block entry (``load_sat``, ``load_flag`` with the word on ``ram.ldata``), or set by the
-  control (``sel`` makes the node constant with value ``sat``); a constant node sends and
-  writes Sat instead of the sum.
+  at block entry (``load_sat``, ``load_flag`` with the word on ``ram.ldata``); a constant
+  node sends and writes Sat instead of the sum. Goals and obstacles change through the RAM
+  (:mod:`hdl.events`), so the node has no Sel/Sat inputs of its own.
+
+Why equality is enough for Maximum
+-----------------------------------
+The control reads the stuck flags only in a converged sweep (every block's first iteration
+changed nothing, ``hdl/control.py``). A free node that did not change satisfies
+``v = floor((N + E + S + W) / 4)``, so ``N + E + S + W >= 4v``. If no neighbour is greater
+than ``v``, the sum is also ``<= 4v``, hence exactly ``4v`` with every neighbour ``<= v``:
+all four equal ``v``. Conversely, four neighbours equal to ``v`` are not greater. So, for
+every node that did not change, "no neighbour greater" == "all four neighbours equal", and
+one flip-flop replaces the four LSB-first comparators. ``tests/test_stuck.py`` checks it
+against the golden definition at every converged sweep on many maps. (Away from convergence
+the flag is not the paper's stuck test and nothing reads it there.)
+
+Area (Yosys ``synth_xilinx -family xc4v``, inside a cluster; ``make synth``): 11 LUT4 and
+9 flip-flops, each LUT's function written out below so that ABC keeps that mapping.
 """
 
 
@@ -27,7 +43,7 @@ from amaranth.lib.wiring import In, Out
 
 from hdl.links import NodeControl, NodeRamLink, SerialLink
 from hdl.params import HarmonicConfig
-from hdl.serial import serial_add4, serial_greater
+from hdl.serial import SerialAllEqual, serial_add4_parts
 
 __all__ = ["Node"]
 
@@ -51,21 +67,13 @@ class Node(wiring.Component):
         The node's bit of the cluster RAM words (read on R, read and written on W).
     ctrl : In(NodeControl)
         Phase strobes of the controller.
-    sel : In(1)
-        Saturation order: make the node constant with value ``sat_in`` (kept until the next
-        block entry reloads the flag from the RAM).
-    sat_in : In(1)
-        Sat value for ``sel`` (1 = goal, 0 = obstacle).
     changed : Out(1)
         Registered: a written bit differed from the stored one in the current iteration
         (complete in the cycle after the iteration, when ``ctrl.latch`` is high).
     stuck : Out(1)
-        Registered: free node with no strictly greater neighbour in the last latched
-        iteration.
-    const : Out(1)
-        Registered constant flag.
-    sat : Out(1)
-        Registered Sat bit.
+        Registered: free node whose four neighbour words all equal its own word in the last
+        latched iteration; equal to "no strictly greater neighbour" when the node did not
+        change in that iteration (module docstring).
     """
 
     out: Out(SerialLink())
@@ -75,12 +83,8 @@ class Node(wiring.Component):
     west: In(SerialLink())
     ram: Out(NodeRamLink())
     ctrl: In(NodeControl())
-    sel: In(1)
-    sat_in: In(1)
     changed: Out(1)
     stuck: Out(1)
-    const: Out(1)
-    sat: Out(1)
 
     def __init__(self, config: HarmonicConfig):
         if not isinstance(config, HarmonicConfig):
@@ -92,22 +96,13 @@ class Node(wiring.Component):
         m = Module()
         ctrl = self.ctrl
 
-        # The flags keep the synchronous reset although they are loaded at block entry:
-        # with it, Yosys (xc4v) puts each next-state function in one LUT4 instead of
-        # splitting it into a CE and a D function (22 instead of 27 LUT4 per node).
-
-        # -- Mem and Saturation ------------------------------------------------------------
+        # -- Mem and Saturation: loaded at block entry (a flip-flop enable, no LUT) --------
         const = Signal()
         sat = Signal()
         with m.If(ctrl.load_flag):
             m.d.sync += const.eq(self.ram.ldata)
-        with m.Elif(self.sel):
-            m.d.sync += const.eq(1)
         with m.If(ctrl.load_sat):
             m.d.sync += sat.eq(self.ram.ldata)
-        with m.Elif(self.sel):
-            m.d.sync += sat.eq(self.sat_in)
-        m.d.comb += [self.const.eq(const), self.sat.eq(sat)]
 
         # Own bit h_k: Sat for a constant node, else the RAM bit; 0 outside the word.
         h = Signal()
@@ -117,8 +112,8 @@ class Node(wiring.Component):
         ]
 
         # -- Update: serial sum of the four neighbours, written 2 bits lower ---------------
-        s = serial_add4(m, self.north.bit, self.east.bit, self.south.bit, self.west.bit,
-                        name="sum")
+        n, e, s_, w = self.north.bit, self.east.bit, self.south.bit, self.west.bit
+        s, s1, k1 = serial_add4_parts(m, n, e, s_, w, name="sum")
         wbit = Signal()
         m.d.comb += [
             wbit.eq(const & sat | ~const & s),
@@ -129,17 +124,25 @@ class Node(wiring.Component):
         h_d1 = Signal(reset_less=True)
         h_d2 = Signal(reset_less=True)
         m.d.sync += [h_d1.eq(h), h_d2.eq(h_d1)]
-        changed = Signal()
-        m.d.sync += changed.eq(~ctrl.first & (changed | (ctrl.write & (wbit ^ h_d2))))
+        # A constant node writes Sat, which its stored bit already is: only a free node's
+        # sum is compared. Reset by `first` only (no global reset): the flip-flop's
+        # synchronous reset takes `first` and its enable `differs`, so no LUT computes
+        # the next state.
+        differs = Signal(attrs={"keep": 1})
+        changed = Signal(reset_less=True)
+        m.d.comb += differs.eq(ctrl.write & ~const & (s ^ h_d2))
+        with m.If(ctrl.first):
+            m.d.sync += changed.eq(0)
+        with m.Elif(differs):
+            m.d.sync += changed.eq(1)
         m.d.comb += self.changed.eq(changed)
 
-        # -- Maximum: LSB-first "neighbour > self" during the update pass ------------------
-        gts = [serial_greater(m, link.bit, h, ctrl.first, name=f"gt_{d}")
-               for d, link in (("n", self.north), ("e", self.east),
-                               ("s", self.south), ("w", self.west))]
-        higher = gts[0] | gts[1] | gts[2] | gts[3]
+        # -- Maximum: "all four neighbours equal the node" during the update pass ----------
+        m.submodules.equal = eq = SerialAllEqual()
+        m.d.comb += [eq.s1.eq(s1), eq.k1.eq(k1), eq.d.eq(w), eq.y.eq(h),
+                     eq.first.eq(ctrl.first), eq.clear.eq(const)]
         stuck = Signal()
         with m.If(ctrl.latch):
-            m.d.sync += stuck.eq(~const & ~higher)
+            m.d.sync += stuck.eq(eq.equal)
         m.d.comb += self.stuck.eq(stuck)
         return m

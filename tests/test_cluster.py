@@ -2,6 +2,8 @@
 
 The cluster's north neighbours are driven through ``north.rx`` with a fixed row of values,
 the other sides are open (0 = obstacle); the reference is a 4-neighbour sum in Python ints.
+The stuck flags are the node's "all four neighbours equal" flag (``hdl/node.py``), which is
+the paper's stuck test for every node that did not change (asserted here too).
 """
 
 import numpy as np
@@ -21,12 +23,16 @@ def reference(values, const, sat, north_row, p):
     pad[0, 1:-1] = north_row
     new = np.empty_like(values)
     stuck = np.zeros(values.shape, dtype=bool)
+    equal = np.zeros(values.shape, dtype=bool)
     for r in range(ROWS):
         for c in range(COLS):
             nb = [pad[r, c + 1], pad[r + 2, c + 1], pad[r + 1, c], pad[r + 1, c + 2]]
             new[r, c] = ((1 << p) - 1 if sat[r, c] else 0) if const[r, c] else sum(nb) >> 2
             stuck[r, c] = not const[r, c] and not any(x > values[r, c] for x in nb)
-    return new, stuck
+            equal[r, c] = not const[r, c] and all(x == values[r, c] for x in nb)
+    unchanged = new == values
+    assert np.array_equal(equal[unchanged], stuck[unchanged])
+    return new, equal
 
 
 def word(bits):
@@ -120,6 +126,11 @@ def test_cluster_iterations(pmax, block, p):
                        for _ in range(ROWS)], dtype=object)
     values[const] = 0
     values[sat] = (1 << p) - 1
+    # A plateau: node (1, 2) and its four neighbours free at one value, so that the first
+    # iteration has a stuck node that did not change.
+    plus = ([1, 0, 2, 1, 1], [2, 2, 2, 1, 3])
+    const[plus] = sat[plus] = False
+    values[plus] = int(rng.integers(0, 1 << min(p, 62)))
     north_row = np.array([int(rng.integers(0, 1 << min(p, 62))) for _ in range(COLS)],
                          dtype=object)
     iterations = 3
@@ -130,6 +141,7 @@ def test_cluster_iterations(pmax, block, p):
         south = [word(((int(x) >> k) & 1) if k < p else 0 for x in v[-1]) for k in range(p + 2)]
         assert rec["south"][it] == south
         new, stuck = reference(v, const, sat, north_row, p)
+        assert stuck[1, 2] or it > 0
         assert rec["stuck"][it] == word(stuck.flat)
         assert rec["changed"][it] == int(any(a != b for a, b in zip(new.flat, v.flat)))
         v = new

@@ -1,4 +1,9 @@
-"""One node against hand-computed bit streams (Update, Stable, Maximum, Saturation)."""
+"""One node against hand-computed bit streams (Update, Stable, Maximum, Saturation).
+
+The stuck flag is "all four neighbours equal the node" (``hdl/node.py``); where the node did
+not change it is the paper's "no strictly greater neighbour", which ``tests/test_stuck.py``
+checks on whole runs.
+"""
 
 import pytest
 from amaranth.sim import Simulator
@@ -9,12 +14,11 @@ from hdl.params import HarmonicConfig
 CONFIG = HarmonicConfig(array=(3, 6), blocks=(1, 1), pmax=16)
 
 
-def node_iteration(p, own, nbs, *, flag=None, sat=None, sel=None):
+def node_iteration(p, own, nbs, *, flag=None, sat=None):
     """Drive one iteration as the controller does; return what the node wrote and flagged.
 
     ``own`` is the node's stored value (RAM bits), ``nbs`` the (N, E, S, W) values. With
-    ``flag``/``sat`` the node first goes through a block entry (E1: Sat, E2: flag). ``sel``
-    pulses the Saturation order with ``sat_in = sel`` before the iteration.
+    ``flag``/``sat`` the node first goes through a block entry (E1: Sat, E2: flag).
     """
     dut = Node(CONFIG)
     out = {"written": [], "sent": []}
@@ -29,11 +33,6 @@ def node_iteration(p, own, nbs, *, flag=None, sat=None, sel=None):
             ctx.set(dut.ctrl.load_flag, 1)
             await ctx.tick()
             ctx.set(dut.ctrl.load_flag, 0)
-        if sel is not None:
-            ctx.set(dut.sel, 1)
-            ctx.set(dut.sat_in, sel)
-            await ctx.tick()
-            ctx.set(dut.sel, 0)
         links = (dut.north, dut.east, dut.south, dut.west)
         for k in range(p + 2):
             ctx.set(dut.ctrl.bit, k < p)
@@ -72,13 +71,27 @@ def test_update_divides_by_four():
 
 def test_stable_and_stuck():
     # Neighbours 6, 6, 6, 2: sum 20, >> 2 = 5 = own value -> unchanged; 6 > 5 -> not stuck.
-    # Then a local maximum: neighbours 2, 3, 4, 4 all below 5 -> stuck.
     out = node_iteration(4, own=5, nbs=(6, 6, 6, 2))
     assert out["written"] == [1, 0, 1, 0]
     assert (out["changed"], out["stuck"]) == (0, 0)
+    # A local maximum of a changing node (neighbours 2, 3, 4, 4 below 5): not all equal,
+    # so the flag is 0 (the control never reads it for a node that changed).
     out = node_iteration(4, own=5, nbs=(2, 3, 4, 4))
     assert out["written"] == [1, 1, 0, 0]          # 13 >> 2 = 3
-    assert (out["changed"], out["stuck"]) == (1, 1)
+    assert (out["changed"], out["stuck"]) == (1, 0)
+
+
+@pytest.mark.parametrize("odd", range(4), ids=["north", "east", "south", "west"])
+@pytest.mark.parametrize("bit", [0, 3, 5])
+def test_one_differing_bit_clears_stuck(odd, bit):
+    # Every neighbour but one equals the node; the odd one differs in a single bit: lower
+    # (bits 0, 3, 5 of 0b101001 are set) or higher (bits 1, 4, 6 are clear). Never stuck.
+    own = 0b101001
+    nbs = [own] * 4
+    nbs[odd] = own ^ (1 << bit)
+    assert node_iteration(6, own=own, nbs=tuple(nbs))["stuck"] == 0
+    nbs[odd] = own ^ (1 << (bit + 1))             # bits 1, 4, 6: higher by that bit
+    assert node_iteration(7, own=own, nbs=tuple(nbs))["stuck"] == 0
 
 
 def test_equal_neighbours_are_not_greater():
@@ -109,12 +122,22 @@ def test_constant_node_writes_sat(sat, written):
     assert out["changed"] == 0
 
 
-def test_free_node_after_entry_and_sel():
+def test_free_node_after_entry():
     out = node_iteration(4, own=5, nbs=(15, 3, 0, 1), flag=0, sat=1)
     assert out["written"] == [0, 0, 1, 0]          # flag 0: Sat is ignored
-    out = node_iteration(4, own=5, nbs=(15, 3, 0, 1), sel=1)
-    assert out["written"] == [1, 1, 1, 1]          # Sel with Sat = 1: goal from now on
-    assert out["sent"] == [1, 1, 1, 1, 0, 0]
+    assert out["changed"] == 1
+
+
+def test_isolated_free_node_is_stuck():
+    # Obstacles (0) all around a free node at 0: unchanged and stuck (no goal reaches it).
+    out = node_iteration(5, own=0, nbs=(0, 0, 0, 0), flag=0, sat=0)
+    assert out["written"] == [0] * 5
+    assert (out["changed"], out["stuck"]) == (0, 1)
+
+
+def test_constant_node_is_never_stuck():
+    out = node_iteration(5, own=0, nbs=(0, 0, 0, 0), flag=1, sat=0)
+    assert (out["changed"], out["stuck"]) == (0, 0)
 
 
 def test_constructor_check():
