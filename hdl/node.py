@@ -138,7 +138,7 @@ class Node(wiring.Component):
         m.d.comb += self.changed.eq(changed)
 
         # -- Maximum: "all four neighbours equal the node" during the update pass ----------
-        m.submodules.equal = eq = SerialAllEqual()
+        m.submodules.maximum = eq = SerialAllEqual()
         m.d.comb += [eq.s1.eq(s1), eq.k1.eq(k1), eq.d.eq(w), eq.y.eq(h),
                      eq.first.eq(ctrl.first), eq.clear.eq(const)]
         stuck = Signal()

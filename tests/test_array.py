@@ -3,7 +3,9 @@ golden model, every iteration.
 
 Pattern: ``rtl_run(config, case)`` and ``golden_run(config, case)`` return the same record
 (values after every iteration, changed flag and stuck map of every iteration, the final state
-and the counters); the test is one ``assert`` per field with ``np.array_equal``. The expected
+and the counters); the test is one ``assert`` per field with ``np.array_equal``. The nodes'
+stuck flags are compared where the node did not change in the iteration, the only place they
+are the paper's stuck test (``hdl/node.py``): every node in an iteration that changed nothing. The expected
 counters are the golden model's (:class:`sim.golden.GoldenModel` on one block and one level:
 clear pass, level, sweeps), the iterations those of :func:`sim.golden.block_run`.
 """
@@ -82,7 +84,10 @@ def golden_run(config, case):
     r = GoldenModel(config, problem).run()
     values = np.array([v for v, _, _ in its])
     assert np.array_equal(values[-1], r.ints())
+    start = np.where(sat, (1 << config.schedule[0]) - 1, 0).astype(object)
+    before = np.concatenate([start[None], values[:-1]])
     return {"values": values, "changed": np.array([ch for _, ch, _ in its]),
+            "unchanged": values == before,
             "stuck": np.array([st for _, _, st in its]), "status": r.status,
             "block_iterations": r.block_iterations, "sweeps": r.sweeps, "cycles": r.cycles}
 
@@ -178,7 +183,9 @@ def _check(config, name):
     assert rtl["values"].shape == ref["values"].shape
     assert np.array_equal(rtl["values"], ref["values"])
     assert np.array_equal(rtl["changed"], ref["changed"])
-    assert np.array_equal(rtl["stuck"], ref["stuck"])
+    valid = ref["unchanged"]
+    assert np.array_equal(rtl["stuck"][valid], ref["stuck"][valid])
+    assert valid[~ref["changed"]].all()
     assert np.array_equal(rtl["readback"], ref["values"][-1])
     assert np.array_equal(rtl["host_stuck"], ref["stuck"][-1])
     assert rtl["stuck_any"] == bool(ref["stuck"][-1].any())
