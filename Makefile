@@ -18,7 +18,7 @@ help:
 	@echo "make test       the test suite (fast; needs Icarus Verilog)"
 	@echo "make test-slow  the large simulations too"
 	@echo "make synth      Yosys Virtex-4 area of one node and one cluster"
-	@echo "make synth-top  Yosys Virtex-4 area of the whole default design (~20 min)"
+	@echo "make synth-top  Yosys Virtex-4 area per unit of the default design (~20 min)"
 	@echo "make lint       verilator -Wall lint of the default design"
 	@echo "make bench      speed benchmarks (JSON + table in build/bench)"
 	@echo "make report     rerun the paper's experiments (build/report/report.md, ~5 min)"
@@ -60,9 +60,10 @@ synth: $(STAMP)
 	$(PY) -m gen.synth --unit cluster
 
 # The whole default design (66x72, 2x2 blocks, pmax 255): about 20 minutes of Yosys.
+# Area per unit, every LUT4 attributed: build/default/area.json and area.md.
 synth-top: $(STAMP)
 	$(BIN)/harmonic generate --out build/default -q
-	$(PY) -m gen.synth --verilog build/default/top.v --top top
+	$(PY) -m gen.area --verilog build/default/top.v --top top --out build/default
 
 # verilator --lint-only -Wall on the default design, with the waivers of gen/verilator_lint.vlt
 lint: $(STAMP)

@@ -65,7 +65,8 @@ def generate(config: HarmonicConfig, out_dir, *, unit: str = "top", quiet: bool 
         _say(quiet, f"  top.v: {len(text) / 1e6:.1f} MB in {report['seconds']['verilog']} s")
         t0 = time.perf_counter()
         files = write_ise_project(build_top(config), config, out / "ise", name="harmonic",
-                                  extra_files={f"{CLUSTER_MODULE}.v": cluster_verilog(config)})
+                                  extra_files={f"{CLUSTER_MODULE}.v":
+                                               cluster_verilog(config, plain=True)})
         report["seconds"]["ise_project"] = round(time.perf_counter() - t0, 2)
         report["files"] += [f"ise/{Path(p).name}" for p in files.values()]
         _say(quiet, f"  ise/: Virtex-4 project in {report['seconds']['ise_project']} s")

@@ -97,7 +97,7 @@ class Node(wiring.Component):
         ctrl = self.ctrl
 
         # -- Mem and Saturation: loaded at block entry (a flip-flop enable, no LUT) --------
-        const = Signal()
+        const = Signal(name="constant")
         sat = Signal()
         with m.If(ctrl.load_flag):
             m.d.sync += const.eq(self.ram.ldata)

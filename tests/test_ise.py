@@ -13,7 +13,10 @@ from amaranth.hdl import Elaboratable, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from gen.generate import generate
 from gen.ise import PART, HarmonicXC4VPlatform, write_ise_project
+from gen.lint import lint
+from hdl.emit import plain_names
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -204,3 +207,77 @@ def test_no_sync_domain_writes_nothing(tmp_path):
     with pytest.raises(RuntimeError, match="lacks .*TNM_NET.*sync"):
         write_ise_project(Inverter(), None, out)
     assert not out.exists()
+
+
+# -- plain Verilog-2001 netlists for ISE 9.2 --------------------------------------------------
+# Black boxes of the Xilinx primitives the netlist instantiates, so that Icarus can elaborate
+# it (their behaviour is not under test).
+PRIMITIVES = """
+module IBUF(input I, output O); assign O = I; endmodule
+module OBUFT(input I, input T, output O); assign O = T ? 1'bz : I; endmodule
+module BUFGCE(input CE, input I, output O); assign O = I & CE; endmodule
+module STARTUP_VIRTEX4(output EOS); assign EOS = 1'b1; endmodule
+module FDPE(input C, input CE, input D, input PRE, output reg Q);
+  parameter INIT = 1'b1;
+  initial Q = INIT;
+  always @(posedge C or posedge PRE) if (PRE) Q <= 1'b1; else if (CE) Q <= D;
+endmodule
+"""
+
+
+@pytest.fixture(scope="module")
+def design_project(tmp_path_factory):
+    """The ISE project of a small whole design (one cluster, 1x2 blocks, pmax 16)."""
+    out = tmp_path_factory.mktemp("design")
+    report = generate(HarmonicConfig(array=(3, 6), blocks=(1, 2), pmax=16), out, quiet=True)
+    return out / "ise", report
+
+
+def netlists(ise_dir):
+    return [ise_dir / line.split()[-1] for line in (ise_dir / "harmonic.prj").read_text()
+            .splitlines() if line.startswith("verilog ")]
+
+
+def test_netlists_have_no_attributes_or_escaped_names(design_project):
+    ise_dir, _ = design_project
+    files = netlists(ise_dir)
+    assert sorted(f.name for f in files) == ["harmonic.v", "harmonic_cluster.v"]
+    for path in files:
+        text = path.read_text()
+        assert "(*" not in text, f"attribute in {path.name}"
+        assert "\\" not in text, f"escaped identifier in {path.name}"
+        assert "src =" not in text
+        modules = re.findall(r"^module ([^\s(]+)", text, re.M)
+        assert modules and all(re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", m) for m in modules)
+    # The names still say where they come from (paper's units, Amaranth's paths).
+    cluster = (ise_dir / "harmonic_cluster.v").read_text()
+    assert "module harmonic_cluster_node_0_0 " in cluster
+    assert re.search(r"^module harmonic_core_control\b", (ise_dir / "harmonic.v").read_text(),
+                     re.M)
+
+
+def test_netlists_compile_as_verilog_2001(design_project, tmp_path):
+    ise_dir, _ = design_project
+    prims = tmp_path / "primitives.v"
+    prims.write_text(PRIMITIVES)
+    proc = subprocess.run(["iverilog", "-g2001", "-s", "harmonic", "-o", str(tmp_path / "a.vvp"),
+                           str(prims), *map(str, netlists(ise_dir))],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_netlists_pass_verilator_lint(design_project):
+    ise_dir, _ = design_project
+    # The cluster module on its own (the top instantiates Xilinx primitives): no error, and
+    # with the project's waivers no warning.
+    result = lint(ise_dir / "harmonic_cluster.v", "harmonic_cluster")
+    assert result["clean"], result["messages"][:5]
+
+
+def test_plain_names():
+    text = ("module \\a.b (x, \\y$1 );\n  wire \\$12 ;\n  wire \\const ;\n  wire a_b;\n"
+            "  assign \\$12  = \\y$1  & \\const ;\nendmodule\n")
+    out = plain_names(text)
+    assert "\\" not in out
+    assert "module a_b_2 (x, y_1 );" in out          # a_b is taken
+    assert "assign n_12  = y_1  & const_v ;" in out   # $-names and keywords
