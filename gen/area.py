@@ -64,6 +64,8 @@ _FIFO = re.compile(r"^(incoming_events|held_\w+)(\.|$)")
 
 def _unit_of(module: str, top: str, cluster_module: str) -> str:
     """The unit key of a module, from its Amaranth path name."""
+    if top == "node":                      # a node on its own (harmonic generate --unit node)
+        return "node"
     if module == cluster_module:
         return "cluster"
     if module.startswith(cluster_module + ".node_"):

@@ -14,6 +14,7 @@ from gen import generate, simulate
 from gen.options import (Staging, Progress, UsageError, add_config_args, add_map_args, choose,
                          config_from_args, describe_window, load_map_input, show_probe,
                          world_values)
+from gen.synth import SynthError
 from hdl.params import MIN_PRECISION
 from sim import report
 from sim.maps import reachable
@@ -98,7 +99,11 @@ def cmd_generate(args) -> int:
     config = config_from_args(args)
     staging = Staging(Path(args.out))
     with staging as tmp:
-        report = generate.generate(config, tmp, unit=args.unit, quiet=args.quiet)
+        try:
+            report = generate.generate(config, tmp, unit=args.unit, quiet=args.quiet,
+                                       area=args.area)
+        except SynthError as exc:
+            raise UsageError(str(exc)) from None
     print(f"wrote {args.out}: {', '.join(report['files'])}", file=sys.stderr)
     return 0
 
@@ -139,6 +144,8 @@ def _parser() -> argparse.ArgumentParser:
     gen = sub.add_parser("generate", help="write the Verilog and the Virtex-4 project")
     add_config_args(gen)
     gen.add_argument("--unit", choices=("node", "cluster", "top"), default="top")
+    gen.add_argument("--area", action="store_true",
+                     help="also synthesise with Yosys (xc4v): area per unit in area.json/.md")
     gen.add_argument("--out", required=True, metavar="DIR")
     gen.add_argument("-q", "--quiet", action="store_true")
     gen.set_defaults(func=cmd_generate)

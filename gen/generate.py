@@ -7,7 +7,9 @@
   hand-maintained UCF of ``constraints/``.
 
 Every variant writes ``DIR/report.json``: the configuration, what was written, sizes, and the
-time each step took.
+time each step took. With ``area=True`` (``--area``) it also synthesises what it wrote with
+Yosys for Virtex-4 and writes the area per unit, ``DIR/area.json`` and ``DIR/area.md``
+(:mod:`gen.area`; about 20 minutes for the paper's whole design, seconds for a unit).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import sys
 import time
 from pathlib import Path
 
+from gen.area import area_report, write_area
 from gen.ise import write_ise_project
 from gen.verilog import write_unit
 from hdl.border import border_rams
@@ -36,8 +39,10 @@ def _say(quiet: bool, text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
 
-def generate(config: HarmonicConfig, out_dir, *, unit: str = "top", quiet: bool = False) -> dict:
-    """Write the Verilog (and for ``top`` the ISE project) of ``config`` into ``out_dir``.
+def generate(config: HarmonicConfig, out_dir, *, unit: str = "top", quiet: bool = False,
+             area: bool = False) -> dict:
+    """Write the Verilog (and for ``top`` the ISE project) of ``config`` into ``out_dir``;
+    with ``area``, also its area per unit (``area.json``, ``area.md``).
 
     Returns
     -------
@@ -82,6 +87,15 @@ def generate(config: HarmonicConfig, out_dir, *, unit: str = "top", quiet: bool 
                               "registers": {k: hex(v) for k, v in REGISTERS.items()}}
     else:
         raise ValueError(f"unknown unit {unit!r}; expected node, cluster or top")
+    if area:
+        _say(quiet, f"  area: Yosys synth_xilinx -family xc4v on {unit}.v"
+                    + (" (about 20 minutes for the default design)" if unit == "top" else ""))
+        t0 = time.perf_counter()
+        result = area_report(out / f"{unit}.v", unit, config=config)
+        report["files"] += [p.name for p in write_area(result, out)]
+        report["seconds"]["area"] = round(time.perf_counter() - t0, 2)
+        report["area"] = {"total": result["total"], "device": result["device"],
+                          **{k: result[k] for k in ("per_node", "per_cluster") if k in result}}
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     report["files"].append("report.json")
     return report

@@ -33,8 +33,8 @@ from gen.verilog import write_unit
 from hdl.params import HarmonicConfig
 from sim.paper import DEVICE, PAPER
 
-__all__ = ["SynthError", "yosys_command", "count_cells", "synth_modules", "synth_xc4v",
-           "synth_unit", "main"]
+__all__ = ["SynthError", "yosys_command", "count_cells", "module_cells", "synth_modules",
+           "synth_xc4v", "synth_unit", "main"]
 
 
 class SynthError(RuntimeError):
@@ -67,6 +67,16 @@ def count_cells(cells: dict) -> dict:
         "lut_over_4": other_lut,
         "logic_cells": max(lut + other_lut, ff + srl),
     }
+
+
+def module_cells(modules: dict, name: str) -> dict:
+    """Cells of one instance of module ``name``, its submodules included."""
+    out: dict[str, int] = {}
+    for cell, n in modules[name].items():
+        inner = module_cells(modules, cell) if cell in modules else {cell: 1}
+        for k, v in inner.items():
+            out[k] = out.get(k, 0) + n * v
+    return out
 
 
 def synth_modules(verilog_path, top: str, *, timeout: float | None = 1800) -> dict:
@@ -196,9 +206,13 @@ def main(argv=None) -> int:
     except (ValueError, TypeError, SynthError) as exc:
         print(f"gen.synth: {exc}", file=sys.stderr)
         return 2
+    modules = result.pop("modules", {})
+    inner = f"{args.unit}.node_0_0"
+    if inner in modules:
+        node = count_cells(module_cells(modules, inner))
+        result["node_inside"] = {k: node[k] for k in ("lut4", "ff", "muxf")}
     if args.json:
         result.pop("cells", None)
-        result.pop("modules", None)
         print(json.dumps(result, indent=2))
         return 0
     rows = [("LUT4 (LUT1..LUT4)", result["lut4"]), ("flip-flops", result["ff"]),
@@ -210,6 +224,9 @@ def main(argv=None) -> int:
     print(f"Yosys synth_xilinx -family xc4v, {what} ({result['seconds']} s)")
     for name, value in rows:
         print(f"  {name:<30} {value:>7}")
+    if "node_inside" in result:
+        n = result["node_inside"]
+        print(f"  {'one node inside, LUT4 / FF':<30} {n['lut4']:>3} / {n['ff']}")
     if args.unit in _PAPER_CELLS:
         print(f"  {'paper (ISE 9.2i), logic cells':<30} {_PAPER_CELLS[args.unit]:>7}")
     if args.verilog:
