@@ -84,7 +84,8 @@ def golden_run(config, case):
     r = GoldenModel(config, problem).run()
     values = np.array([v for v, _, _ in its])
     assert np.array_equal(values[-1], r.ints())
-    start = np.where(sat, (1 << config.schedule[0]) - 1, 0).astype(object)
+    start = np.zeros(sat.shape, dtype=object)            # Python ints: any precision
+    start[sat] = (1 << config.schedule[0]) - 1
     before = np.concatenate([start[None], values[:-1]])
     return {"values": values, "changed": np.array([ch for _, ch, _ in its]),
             "unchanged": values == before,
