@@ -5,8 +5,8 @@ Pattern: ``rtl_run(config, case)`` and ``golden_run(config, case)`` return the s
 (values after every iteration, changed flag and stuck map of every iteration, the final state
 and the counters); the test is one ``assert`` per field with ``np.array_equal``. The nodes'
 stuck flags are compared where the node did not change in the iteration, the only place they
-are the paper's stuck test (``hdl/node.py``): every node in an iteration that changed nothing. The expected
-counters are the golden model's (:class:`sim.golden.GoldenModel` on one block and one level:
+are the paper's stuck test (``hdl/node.py``): every node in an iteration that changed
+nothing. The expected counters are the golden model's (:class:`sim.golden.GoldenModel` on one block and one level:
 clear pass, level, sweeps), the iterations those of :func:`sim.golden.block_run`.
 """
 
