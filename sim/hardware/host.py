@@ -10,7 +10,8 @@ in cocotb, in Amaranth's simulator, and (later) through a UART bridge:
 ``read_many(addresses)``
     pipelined reads, returning the words in order;
 ``wait(cycles)``
-    let the design run ``cycles`` clock cycles with the bus idle.
+    let the design run ``cycles`` clock cycles with the bus idle (a simulator runs free
+    then: the host's transfers are the only cycle-by-cycle traffic).
 """
 
 from __future__ import annotations
@@ -22,7 +23,11 @@ from hdl.params import HarmonicConfig
 from sim.hardware.codec import (Decision, Status, cell_centre, event_word, load_items,
                                 unpack_values, value_addresses)
 
-__all__ = ["HostSession", "Counters", "HardwareError"]
+__all__ = ["HostSession", "Counters", "HardwareError", "EVENT_LEAD"]
+
+#: Cycles between reading the counter and an event write taking effect (two-cycle read
+#: latency of the counter's high word, then the write).
+EVENT_LEAD = 3
 
 
 class HardwareError(RuntimeError):
@@ -86,13 +91,37 @@ class HostSession:
     async def status(self) -> Status:
         return Status.decode(await self.read(REGISTERS["STATUS"]))
 
+    async def clock(self) -> tuple[Status, int]:
+        """``STATUS`` and the cycle counter, read back to back."""
+        status, lo, hi = await self.bus.read_many(
+            [REGISTERS[n] for n in ("STATUS", "CYCLES_LO", "CYCLES_HI")])
+        return Status.decode(status), lo | hi << 32
+
+    async def event_at(self, cycle: int, kind: str, x: int, y: int) -> None:
+        """Send an event when the cycle counter reaches ``cycle`` (at once if the run has
+        ended, or the counter is past it). The hardware's ``EVENT_CYCLE`` says when it took
+        the event: the golden model replays it there."""
+        while True:
+            status, now = await self.clock()
+            # The write lands a few cycles after the counter was read.
+            left = cycle - now - EVENT_LEAD
+            if status.done or left <= 0:
+                break
+            await self.bus.wait(left)
+        await self.event(kind, x, y)
+
     async def wait_done(self, poll: int = 500) -> Status:
-        """Poll ``STATUS`` every ``poll`` cycles until the run is complete or incomplete."""
+        """Poll ``STATUS`` until the run is complete or incomplete: first every ``poll``
+        cycles, then every 1/16 of the cycles waited so far, so a long run costs few polls
+        and overruns its end by at most about 6 % (the counters stop at the end anyway)."""
+        waited = 0
         while True:
             status = await self.status()
             if status.done:
                 return status
-            await self.bus.wait(poll)
+            step = max(poll, waited // 16)
+            await self.bus.wait(step)
+            waited += step
 
     async def counters(self) -> Counters:
         lo, hi, iters, sweeps, events = await self.bus.read_many(

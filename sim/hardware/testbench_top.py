@@ -1,13 +1,20 @@
 """cocotb bench of the whole design (``top``), driven only through the host bus.
 
 The job comes as JSON in the file named by ``HARMONIC_JOB`` (written by
-:mod:`sim.hardware.runner`); the bench writes what it read back from the hardware to the file named
-by ``HARMONIC_RESULT``. It compares nothing itself: the caller holds the hardware's answers
-against the golden model, so the same bench serves ``harmonic simulate`` and the tests.
+:mod:`sim.hardware.runner`); the bench writes what it read back from the hardware to the file
+named by ``HARMONIC_RESULT``: a list, one entry per problem. It compares nothing itself: the
+caller holds the hardware's answers against the golden model, so the same bench serves
+``harmonic simulate``, the tests and the benchmarks.
 
-Job keys: ``config`` (:meth:`HarmonicConfig.as_dict` plus ``schedule``), ``const`` and ``sat``
-(environment-sized 0/1 lists), ``events`` (``[clock, kind, x, y]``: written ``clock`` cycles
-after the start), ``decide`` (``[x, y]`` cells whose decision to read after the run), ``poll``.
+Job keys: ``config`` (:meth:`HarmonicConfig.as_dict` plus ``schedule``) and ``problems``, each
+with ``const`` and ``sat`` (environment-sized 0/1 lists), ``events`` (``[cycle, kind, x, y]``:
+sent when the hardware's cycle counter reaches ``cycle``), ``decide`` (``[x, y]`` cells whose
+decision to read after the run). The problems run one after the other in the same simulator,
+the design reset before each, so one build and one simulator start serve many runs.
+
+Speed: the clock is cocotb's GPI clock (no Python per edge), and while the design computes
+the bench waits with one ``Timer`` per poll of ``STATUS`` (:meth:`HostSession.wait_done`), so
+the simulator runs free; only the host's bus transfers go cycle by cycle through Python.
 """
 
 from __future__ import annotations
@@ -18,13 +25,17 @@ import time
 
 import cocotb
 from cocotb.clock import Clock
-from cocotb.triggers import ClockCycles, FallingEdge
+from cocotb.triggers import FallingEdge, Timer
 from cocotb.utils import get_sim_time
 
 from hdl.host import REGISTERS
 from hdl.params import HarmonicConfig
 from sim.hardware.codec import Status
 from sim.hardware.host import HostSession
+
+
+#: Clock period of the bench (ns); the cycle counts do not depend on it.
+PERIOD_NS = 10
 
 
 class CocotbBus:
@@ -67,8 +78,10 @@ class CocotbBus:
         return out
 
     async def wait(self, cycles: int) -> None:
+        """Let the design run ``cycles`` cycles: one timer, so the simulator runs free. From
+        a falling edge to a falling edge, as the transfers expect."""
         if cycles > 0:
-            await ClockCycles(self.clk, cycles)
+            await Timer(cycles * PERIOD_NS, unit="ns")
 
 
 def _config(job) -> HarmonicConfig:
@@ -80,47 +93,56 @@ def _config(job) -> HarmonicConfig:
 
 @cocotb.test()
 async def run_job(dut):
-    """Load the map, run with the job's events, read everything back."""
-    job = json.loads(open(os.environ["HARMONIC_JOB"]).read())
+    """Every problem of the job: load the map, run with its events, read everything back."""
+    with open(os.environ["HARMONIC_JOB"]) as f:
+        job = json.load(f)
     config = _config(job)
-    poll = int(job.get("poll", 500))
-    cocotb.start_soon(Clock(dut.clk, 10, unit="ns").start())
+    # The clock in C (cocotb's default is a Python coroutine, one wake-up per edge).
+    Clock(dut.clk, PERIOD_NS, unit="ns", impl="gpi").start()
     bus = CocotbBus(dut)
     host = HostSession(bus, config)
-    dut.rst.value = 1
-    await ClockCycles(dut.clk, 3)
-    dut.rst.value = 0
-    t_wall = time.perf_counter()
+    results = []
+    for problem in job["problems"]:
+        results.append(await _run_problem(dut, bus, host, problem))
+    with open(os.environ["HARMONIC_RESULT"], "w") as f:
+        json.dump(results, f)
 
+
+def _clocks() -> int:
+    return int(get_sim_time(unit="ns") // PERIOD_NS)
+
+
+async def _run_problem(dut, bus: CocotbBus, host: HostSession, problem: dict) -> dict:
+    """Reset, load, start, events at their cycles, wait for the end, read back."""
+    await FallingEdge(dut.clk)
+    dut.rst.value = 1
+    await bus.wait(3)
+    dut.rst.value = 0
+    t_load = time.perf_counter()
     await host.identify()
-    await host.load_map(job["const"], job["sat"])
+    await host.load_map(problem["const"], problem["sat"])
     await host.start()
-    clock = 0
+    t_run, cpu_run, clocks_run = time.perf_counter(), time.process_time(), _clocks()
     accepted = []
-    for at, kind, x, y in sorted(job["events"]):
-        if at > clock:
-            await bus.wait(at - clock)
-            clock = at
-        await host.event(kind, x, y)
+    for at, kind, x, y in sorted(problem["events"], key=lambda e: e[0]):
+        await host.event_at(at, kind, x, y)
         await bus.wait(2)
         status, ev_cycle = await bus.read_many([REGISTERS["STATUS"], REGISTERS["EVENT_CYCLE"]])
         assert not Status.decode(status).dropped, f"event {kind} at {x},{y} was dropped"
         accepted.append([ev_cycle, kind, x, y])
-        clock += 8
     await bus.wait(8)
-    status = await host.wait_done(poll)
-    sim_seconds = time.perf_counter() - t_wall
+    status = await host.wait_done()
+    t_read, cpu_read, clocks_read = time.perf_counter(), time.process_time(), _clocks()
     counters = await host.counters()
     values, flags = await host.read_values(status.precision)
-
     decisions = []
-    for x, y in job.get("decide", []):
+    for x, y in problem.get("decide", []):
         d = await host.decide(x, y)
         decisions.append({"x": x, "y": y, "valid": int(d.valid), "triangle": d.triangle,
                           "dx": d.dx, "dy": d.dy,
                           "position": [d.local_x, d.local_y, d.block, int(d.inside)]})
-
-    result = {
+    t_end = time.perf_counter()
+    return {
         "status": status.state,
         "precision": status.precision,
         "cycles": counters.cycles,
@@ -131,8 +153,11 @@ async def run_job(dut):
         "values": [[str(v) for v in row] for row in values],
         "flags": flags.astype(int).tolist(),
         "decisions": decisions,
-        "sim_seconds": sim_seconds,
-        "sim_clocks": int(get_sim_time(unit="ns") // 10),
+        # The run (start to the end seen by the host) apart from the bus transfers around it.
+        "sim_seconds": t_read - t_run,
+        "sim_clocks": clocks_read - clocks_run,
+        # CPU seconds of the simulator process: a speed that a loaded machine does not blur.
+        "sim_cpu_seconds": cpu_read - cpu_run,
+        "load_seconds": t_run - t_load,
+        "readback_seconds": t_end - t_read,
     }
-    with open(os.environ["HARMONIC_RESULT"], "w") as f:
-        json.dump(result, f)
