@@ -146,7 +146,7 @@ def _parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="run the generated design in cocotb on a map")
     add_map_args(sim, scenarios=False)
     add_config_args(sim)
-    sim.add_argument("--sim", default="icarus", help="icarus or verilator")
+    simulate.add_simulator_args(sim)
     sim.add_argument("--out", required=True, metavar="DIR")
     sim.add_argument("-q", "--quiet", action="store_true")
     sim.set_defaults(func=cmd_simulate)
