@@ -11,12 +11,13 @@ DEMO   ?= build/demo
 
 export PYTHONWARNINGS ?= error::DeprecationWarning:amaranth
 
-.PHONY: help venv test test-slow demo synth synth-top lint bench report report-quick clean check-iverilog
+.PHONY: help venv test test-slow test-full demo synth synth-top lint bench report report-quick clean check-iverilog
 
 help:
 	@echo "make demo       plan on a bundled real map, write the picture (build/demo)"
 	@echo "make test       the test suite (fast; needs Icarus Verilog)"
 	@echo "make test-slow  the large simulations too"
+	@echo "make test-full  the paper's 66x72 design to completion on Verilator, 3 maps (~1 h)"
 	@echo "make synth      Yosys Virtex-4 area of one node and one cluster"
 	@echo "make synth-top  Yosys Virtex-4 area of the whole default design (~20 min)"
 	@echo "make lint       verilator -Wall lint of the default design"
@@ -37,10 +38,15 @@ check-iverilog:
 	  echo "Icarus Verilog is missing: apt-get install iverilog"; exit 1; }
 
 test: $(STAMP) check-iverilog
-	$(PY) -m pytest -q -n $(JOBS) -m "not slow"
+	$(PY) -m pytest -q -n $(JOBS) -m "not slow and not full"
 
 test-slow: $(STAMP) check-iverilog
 	$(PY) -m pytest -q -n $(JOBS) -m slow
+
+# The paper's configuration (66x72, 2x2 blocks, pmax 255) run to completion on Verilator on
+# three maps, one after the other (one shared build; each prints its figures).
+test-full: $(STAMP)
+	$(PY) -m pytest -q -s -m full --durations=0 tests/test_full.py
 
 # The main job on bundled defaults: plan on a real map (the paper's Fig. 1), generate the
 # paper's design (Verilog + Virtex-4 ISE project), run the hardware in cocotb on a real map.

@@ -22,11 +22,13 @@ import numpy as np
 
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 from sim import golden
+from sim.hardware import runner
 from sim.maps import load_map
 
 __all__ = ["median_time", "float64_step", "map_block", "goal_grid", "float64_iteration_time",
            "exact_iteration_time", "iteration_times", "timed_jacobi", "ScheduleTiming",
-           "schedule_timing", "iteration_speed", "schedule_work", "main"]
+           "schedule_timing", "iteration_speed", "schedule_work", "SIMULATOR_RUNS",
+           "simulator_speed", "main"]
 
 MAPS = Path(__file__).resolve().parents[1] / "examples" / "maps" / "movingai"
 
@@ -258,6 +260,50 @@ def schedule_work() -> list[dict]:
     return out
 
 
+#: Simulator speed: (simulator, configuration, cycles run). The small array is the demo's
+#: design, the large one the paper's; the cycles keep each measurement to a minute or two.
+SIMULATOR_RUNS = (
+    ("verilator", HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=96), 400_000),
+    ("verilator", HarmonicConfig(blocks=(2, 2)), 40_000),
+    ("icarus", HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=96), 4_000),
+    ("icarus", HarmonicConfig(blocks=(2, 2)), 400),
+)
+
+
+def simulator_speed(runs=SIMULATOR_RUNS, sims=runner.SIMULATORS) -> list[dict]:
+    """Cycles per second of each simulator on the generated design, the build apart.
+
+    The map is ``den009d`` cut to the environment with its goal at 12,28, loaded through
+    the host bus; the design then runs the given cycles with the bench waiting on one timer
+    (no Python per clock), and the speed is those cycles over the wall and the CPU seconds
+    of the simulator process. ``build_s`` is the build's own time as recorded when it was
+    made (``build_cached`` says whether this run found it in the cache).
+    """
+    grid = load_map(MAPS / "den009d.map")
+    out = []
+    for sim, config, cycles in runs:
+        if sim not in sims:
+            continue
+        er, ec = config.env_shape
+        free = grid.free[:er, :ec]
+        problem = golden.prepare(free, [(12, 28)], config)
+        t0 = time.perf_counter()
+        made = runner.build(config, sim)
+        build_wall = time.perf_counter() - t0
+        hw = runner.run_problems(config, [runner.Problem(problem.const, problem.sat,
+                                                         run_cycles=cycles)], sim=sim)[0]
+        out.append({
+            "simulator": sim, "array": f"{config.rows}x{config.cols}",
+            "blocks": f"{config.blocks[0]}x{config.blocks[1]}", "pmax": config.pmax,
+            "nodes": config.rows * config.cols, "build_s": made.seconds,
+            "build_cached": not made.made_now, "build_wall_s": round(build_wall, 1),
+            "load_s": round(hw["load_seconds"], 2), "cycles": hw["sim_clocks"],
+            "run_s": round(hw["sim_seconds"], 2), "cycles_per_s": hw["cycles_per_second"],
+            "cycles_per_cpu_s": hw["cycles_per_cpu_second"],
+        })
+    return out
+
+
 def _table(rows: list[dict], keys: list[str]) -> str:
     def fmt(v):
         return f"{v:.4g}" if isinstance(v, float) else str(v)
@@ -272,13 +318,16 @@ def main(argv=None) -> int:
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="build/bench")
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--sim", action="append", choices=runner.SIMULATORS,
+                    help="simulators of the simulator-speed section (default: both)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     speed = iteration_speed(args.repeat)
     work = schedule_work()
-    (out / "bench.json").write_text(json.dumps({"iteration": speed, "schedule": work},
-                                               indent=2) + "\n")
+    sims = simulator_speed(sims=args.sim or runner.SIMULATORS)
+    (out / "bench.json").write_text(json.dumps({"iteration": speed, "schedule": work,
+                                                "simulators": sims}, indent=2) + "\n")
     c = DEFAULT
     md = ["# Benchmarks", "", f"## One iteration of a {c.rows}x{c.cols} block (median)", "",
           _table(speed, ["grid", "precision", "exact_ms", "float64_ms", "ratio_vs_float64",
@@ -288,7 +337,11 @@ def main(argv=None) -> int:
           "", _table(work, ["map", "array", "blocks", "final_precision", "block_iterations",
                             "node_updates", "plain_iterations_at_pmax", "plain_node_updates",
                             "node_update_ratio", "cycles", "plain_cycles_same_array",
-                            "cycle_ratio"]), ""]
+                            "cycle_ratio"]),
+          "", "## Simulators on the generated design (run apart from build and bus load)", "",
+          _table(sims, ["simulator", "array", "blocks", "pmax", "nodes", "build_s",
+                        "build_cached", "load_s", "cycles", "run_s", "cycles_per_s",
+                        "cycles_per_cpu_s"]), ""]
     (out / "bench.md").write_text("\n".join(md))
     print("\n".join(md))
     print(f"wrote {out}/bench.json and {out}/bench.md")

@@ -177,16 +177,21 @@ class Problem:
         Each written when the hardware's cycle counter reaches ``cycle``.
     decide : tuple of (x, y)
         Cells whose decision is read after the run.
+    run_cycles : int, optional
+        Only for speed measurements: let the design run this many cycles after the start,
+        then read the status and counters only (no waiting for the end, no values).
     """
 
     const: np.ndarray
     sat: np.ndarray
     events: tuple = ()
     decide: tuple = ()
+    run_cycles: int | None = None
 
     def job(self) -> dict:
         return {"const": self.const.astype(int).tolist(), "sat": self.sat.astype(int).tolist(),
-                "events": [list(e) for e in self.events], "decide": [list(d) for d in self.decide]}
+                "events": [list(e) for e in self.events], "decide": [list(d) for d in self.decide],
+                "run_cycles": self.run_cycles}
 
 
 def run_hardware(config: HarmonicConfig, const: np.ndarray, sat: np.ndarray, *,

@@ -9,7 +9,8 @@ caller holds the hardware's answers against the golden model, so the same bench 
 Job keys: ``config`` (:meth:`HarmonicConfig.as_dict` plus ``schedule``) and ``problems``, each
 with ``const`` and ``sat`` (environment-sized 0/1 lists), ``events`` (``[cycle, kind, x, y]``:
 sent when the hardware's cycle counter reaches ``cycle``), ``decide`` (``[x, y]`` cells whose
-decision to read after the run). The problems run one after the other in the same simulator,
+decision to read after the run), ``run_cycles`` (speed measurements only: run that many
+cycles, then read the counters and nothing else). The problems run one after the other in the same simulator,
 the design reset before each, so one build and one simulator start serve many runs.
 
 Speed: the clock is cocotb's GPI clock (no Python per edge), and while the design computes
@@ -24,6 +25,7 @@ import os
 import time
 
 import cocotb
+import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, Timer
 from cocotb.utils import get_sim_time
@@ -130,11 +132,18 @@ async def _run_problem(dut, bus: CocotbBus, host: HostSession, problem: dict) ->
         status, ev_cycle = await bus.read_many([REGISTERS["STATUS"], REGISTERS["EVENT_CYCLE"]])
         assert not Status.decode(status).dropped, f"event {kind} at {x},{y} was dropped"
         accepted.append([ev_cycle, kind, x, y])
-    await bus.wait(8)
-    status = await host.wait_done()
+    if problem.get("run_cycles") is not None:     # a speed measurement: a slice of the run
+        await bus.wait(problem["run_cycles"])
+        status = await host.status()
+    else:
+        await bus.wait(8)
+        status = await host.wait_done()
     t_read, cpu_read, clocks_read = time.perf_counter(), time.process_time(), _clocks()
     counters = await host.counters()
-    values, flags = await host.read_values(status.precision)
+    if problem.get("run_cycles") is not None:
+        values, flags = np.zeros((0, 0), dtype=object), np.zeros((0, 0), dtype=bool)
+    else:
+        values, flags = await host.read_values(status.precision)
     decisions = []
     for x, y in problem.get("decide", []):
         d = await host.decide(x, y)
