@@ -38,7 +38,7 @@ check-iverilog:
 	  echo "Icarus Verilog is missing: apt-get install iverilog"; exit 1; }
 
 test: $(STAMP) check-iverilog
-	$(PY) -m pytest -q -n $(JOBS) -m "not slow and not full"
+	$(PY) -m pytest -q -n $(JOBS) --dist loadgroup -m "not slow and not full"
 
 test-slow: $(STAMP) check-iverilog
 	$(PY) -m pytest -q -n $(JOBS) -m slow

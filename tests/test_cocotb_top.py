@@ -89,6 +89,9 @@ def run_all(sim, names):
 
 
 NAMES = ("real-map", "room", "events", "decisions")
+# One xdist worker for the module (make test uses --dist loadgroup), so the problems run in
+# one simulator process.
+pytestmark = pytest.mark.xdist_group("cocotb_top")
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,8 @@ from sim.hardware import runner as S
 
 CONFIG_FLAGS = ["--array", "6x12", "--blocks", "3x2", "--pmax", "64", "--schedule",
                 "16,32,48,64", "--iters", "4"]
+# With the cocotb top tests, so the build is made by one worker while the other goes on.
+pytestmark = pytest.mark.xdist_group("cocotb_top")
 needs_icarus = pytest.mark.skipif(shutil.which("iverilog") is None,
                                   reason="Icarus Verilog is missing: apt-get install iverilog")
 

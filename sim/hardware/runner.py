@@ -47,6 +47,10 @@ VERILATOR_VLT = Path(__file__).with_name("verilator_top.vlt")
 #: SystemVerilog ``string`` of cocotb's own dump module) that dumps ``top`` into the file named
 #: by a plusarg.
 WAVES_MODULE = "harmonic_waves"
+#: Verilator's runtime objects in a build, the same for every design (not cocotb's
+#: verilator.o: it includes the design's header).
+VERILATOR_RUNTIME = ("verilated", "verilated_vpi", "verilated_dpi", "verilated_threads",
+                     "verilated_fst_c")
 WAVES_PLUSARG = "harmonic_waves"
 WAVES_VERILOG = f"""module {WAVES_MODULE};
   reg [8*1024-1:0] path;
@@ -138,9 +142,46 @@ def build(config: HarmonicConfig, sim: str, *, waves: bool = False, quiet: bool 
     return Build(path, json.loads(stamp.read_text())["seconds"], made)
 
 
+def _runtime_dir(args: list[str]) -> Path:
+    """Where the design-independent Verilator runtime objects of builds with ``args`` are
+    kept: they take about half of a small design's build, and every design shares them."""
+    include = Path(sysconfig.get_paths()["purelib"]) / "verilator" / "include"
+    stat = (include / "verilated.cpp").stat()
+    key = hashlib.sha256(repr((str(include), stat.st_size, stat.st_mtime_ns,
+                               "--trace-fst" in args)).encode()).hexdigest()[:12]
+    return cache_dir() / f"verilator-runtime-{key}"
+
+
+def _reuse_runtime(args: list[str], path: Path) -> None:
+    """Copy the kept runtime objects into a new build folder (make then skips them)."""
+    kept = _runtime_dir(args)
+    if (kept / "done").exists():
+        for f in kept.iterdir():
+            if f.name != "done":
+                shutil.copy2(f, path / f.name)
+
+
+def _keep_runtime(args: list[str], path: Path) -> None:
+    """After a build: keep its runtime objects for the next builds (once, atomically)."""
+    kept = _runtime_dir(args)
+    if (kept / "done").exists():
+        return
+    tmp = Path(tempfile.mkdtemp(prefix=".runtime-", dir=cache_dir()))
+    for stem in VERILATOR_RUNTIME:
+        for f in path.glob(f"{stem}.[od]"):
+            shutil.copy2(f, tmp / f.name)
+    (tmp / "done").write_text("")
+    try:
+        tmp.rename(kept)
+    except OSError:                         # another build kept them first
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def _build_locked(text, sim, env, args, quiet, path, stamp):
     t0 = time.perf_counter()
     (path / "top.v").write_text(text)
+    if sim == "verilator":
+        _reuse_runtime(args, path)
     sources = [path / "top.v"]
     if "-s" in args:                       # Icarus waves: the dump module is a second root
         (path / f"{WAVES_MODULE}.v").write_text(WAVES_VERILOG)
@@ -159,6 +200,8 @@ def _build_locked(text, sim, env, args, quiet, path, stamp):
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
+    if sim == "verilator":
+        _keep_runtime(args, path)
     seconds = round(time.perf_counter() - t0, 1)
     stamp.write_text(json.dumps({"seconds": seconds}))
     if not quiet:

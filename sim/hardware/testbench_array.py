@@ -51,7 +51,7 @@ async def converge_matches_golden(dut):
     ref = GoldenModel(config, Problem(const, sat, const.shape, np.zeros_like(const),
                                       goals)).run()
     base = config.block_base(0)
-    cocotb.start_soon(Clock(dut.clk, 10, unit="ns").start())
+    Clock(dut.clk, 10, unit="ns", impl="gpi").start()   # in C: no Python per edge
     dut.start.value = 0
     dut.host__we.value = 0
     dut.rst.value = 1

@@ -124,6 +124,7 @@ async def _run_problem(dut, bus: CocotbBus, host: HostSession, problem: dict) ->
     await host.identify()
     await host.load_map(problem["const"], problem["sat"])
     await host.start()
+    dut._log.info("map loaded (%.1f s)", time.perf_counter() - t_load)
     t_run, cpu_run, clocks_run = time.perf_counter(), time.process_time(), _clocks()
     accepted = []
     for at, kind, x, y in sorted(problem["events"], key=lambda e: e[0]):
@@ -140,6 +141,8 @@ async def _run_problem(dut, bus: CocotbBus, host: HostSession, problem: dict) ->
         status = await host.wait_done()
     t_read, cpu_read, clocks_read = time.perf_counter(), time.process_time(), _clocks()
     counters = await host.counters()
+    dut._log.info("%s at p=%d after %d cycles (%.1f s)", status.state, status.precision,
+                  counters.cycles, t_read - t_run)
     if problem.get("run_cycles") is not None:
         values, flags = np.zeros((0, 0), dtype=object), np.zeros((0, 0), dtype=bool)
     else:
@@ -151,6 +154,7 @@ async def _run_problem(dut, bus: CocotbBus, host: HostSession, problem: dict) ->
                           "dx": d.dx, "dy": d.dy,
                           "position": [d.local_x, d.local_y, d.block, int(d.inside)]})
     t_end = time.perf_counter()
+    dut._log.info("values and %d decisions read back (%.1f s)", len(decisions), t_end - t_read)
     return {
         "status": status.state,
         "precision": status.precision,
