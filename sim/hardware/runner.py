@@ -100,16 +100,20 @@ def _build_args(sim: str, waves: bool) -> list[str]:
     """Simulator build arguments (part of the cache key, so a change of flags rebuilds)."""
     if sim == "icarus":
         return ICARUS_ARGS + (["-s", WAVES_MODULE] if waves else [])
-    # Only top's ports public (VERILATOR_VLT), the clusters verilated and compiled once.
-    return (["-Wno-fatal", "--no-public-flat-rw", "--hierarchical", str(VERILATOR_VLT)]
+    # Only top's ports public (VERILATOR_VLT). Not --hierarchical: a hier_block cluster is
+    # compiled once, but every instance is then called through a DPI wrapper, and the 6x12
+    # bench ran 3.1 times slower (56,000 against 174,000 cycles per CPU second).
+    return (["-Wno-fatal", "--no-public-flat-rw", str(VERILATOR_VLT)]
             + (["--trace-fst"] if waves else []))
 
 
 def _design_key(verilog_text: str, args: list[str]) -> str:
     """Cache key of a build: the generated Verilog itself and the flags, so a changed design
     rebuilds."""
-    # The .vlt by its text, not its path, so every checkout shares the build.
-    flags = [VERILATOR_VLT.read_text() if a == str(VERILATOR_VLT) else a for a in args]
+    # The .vlt by its text (comments aside), not its path, so every checkout shares the build.
+    vlt = "\n".join(line for line in VERILATOR_VLT.read_text().splitlines()
+                    if not line.startswith("//"))
+    flags = [vlt if a == str(VERILATOR_VLT) else a for a in args]
     return hashlib.sha256("\0".join([verilog_text, *flags]).encode()).hexdigest()[:16]
 
 
