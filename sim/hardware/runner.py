@@ -156,13 +156,16 @@ def _runtime_dir(args: list[str]) -> Path:
     return cache_dir() / f"verilator-runtime-{key}"
 
 
-def _reuse_runtime(args: list[str], path: Path) -> None:
-    """Copy the kept runtime objects into a new build folder (make then skips them)."""
+def _reuse_runtime(args: list[str], env: dict) -> tuple[list[str], dict]:
+    """Build arguments and environment that link the kept runtime objects instead of
+    compiling them again: make is told there are none to build (its rule would rebuild them
+    anyway, since they depend on the freshly verilated makefile) and the linker gets them."""
     kept = _runtime_dir(args)
-    if (kept / "done").exists():
-        for f in kept.iterdir():
-            if f.name != "done":
-                shutil.copy2(f, path / f.name)
+    if not (kept / "done").exists():
+        return args, env
+    objects = sorted(str(f) for f in kept.glob("*.o"))
+    env = dict(env, MAKEFLAGS=f"{env.get('MAKEFLAGS', '')} VM_GLOBAL_FAST= VM_GLOBAL_SLOW=")
+    return args + ["-LDFLAGS", " ".join(objects)], env
 
 
 def _keep_runtime(args: list[str], path: Path) -> None:
@@ -184,8 +187,9 @@ def _keep_runtime(args: list[str], path: Path) -> None:
 def _build_locked(text, sim, env, args, quiet, path, stamp):
     t0 = time.perf_counter()
     (path / "top.v").write_text(text)
-    if sim == "verilator":
-        _reuse_runtime(args, path)
+    reused = sim == "verilator" and (_runtime_dir(args) / "done").exists()
+    if reused:
+        args, env = _reuse_runtime(args, env)
     sources = [path / "top.v"]
     if "-s" in args:                       # Icarus waves: the dump module is a second root
         (path / f"{WAVES_MODULE}.v").write_text(WAVES_VERILOG)
@@ -204,7 +208,7 @@ def _build_locked(text, sim, env, args, quiet, path, stamp):
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
-    if sim == "verilator":
+    if sim == "verilator" and not reused:
         _keep_runtime(args, path)
     seconds = round(time.perf_counter() - t0, 1)
     stamp.write_text(json.dumps({"seconds": seconds}))
