@@ -43,6 +43,9 @@ ICARUS_ARGS = ["-g2005"]
 ROOT = Path(__file__).resolve().parents[2]
 #: Verilator configuration of the build: public ports of top only, the cluster as hier_block.
 VERILATOR_VLT = Path(__file__).with_name("verilator_top.vlt")
+VERILATOR_HIER_VLT = Path(__file__).with_name("verilator_hier.vlt")
+#: Designs with more clusters than this are built with --hierarchical (see _build_args).
+HIER_CLUSTERS = 32
 #: Icarus waveforms: a second root module (plain Verilog-2005, since -g2005 rules out the
 #: SystemVerilog ``string`` of cocotb's own dump module) that dumps ``top`` into the file named
 #: by a plusarg.
@@ -96,24 +99,30 @@ def default_simulator() -> str:
     return "verilator" if (root / "bin").is_dir() else "icarus"
 
 
-def _build_args(sim: str, waves: bool) -> list[str]:
+def _build_args(sim: str, waves: bool, n_clusters: int) -> list[str]:
     """Simulator build arguments (part of the cache key, so a change of flags rebuilds)."""
     if sim == "icarus":
         return ICARUS_ARGS + (["-s", WAVES_MODULE] if waves else [])
-    # Only top's ports public (VERILATOR_VLT). Not --hierarchical: a hier_block cluster is
-    # compiled once, but every instance is then called through a DPI wrapper, and the 6x12
-    # bench ran 3.1 times slower (56,000 against 174,000 cycles per CPU second).
-    return (["-Wno-fatal", "--no-public-flat-rw", str(VERILATOR_VLT)]
+    # Only top's ports public (VERILATOR_VLT). A flat build specialises the code of every
+    # cluster instance: fine for a few clusters, 77 MB of C++ for the paper's 264. Large
+    # designs verilate the cluster once as a hier_block; every instance is then called
+    # through a DPI wrapper, which ran the 6x12 bench 3.1 times slower (56,000 against
+    # 174,000 cycles per CPU second), so small designs stay flat.
+    hier = ["--hierarchical", str(VERILATOR_HIER_VLT)] if n_clusters > HIER_CLUSTERS else []
+    return (["-Wno-fatal", "--no-public-flat-rw", str(VERILATOR_VLT)] + hier
             + (["--trace-fst"] if waves else []))
+
+
+def _vlt_text(path: Path) -> str:
+    return "\n".join(line for line in path.read_text().splitlines() if not line.startswith("//"))
 
 
 def _design_key(verilog_text: str, args: list[str]) -> str:
     """Cache key of a build: the generated Verilog itself and the flags, so a changed design
     rebuilds."""
-    # The .vlt by its text (comments aside), not its path, so every checkout shares the build.
-    vlt = "\n".join(line for line in VERILATOR_VLT.read_text().splitlines()
-                    if not line.startswith("//"))
-    flags = [vlt if a == str(VERILATOR_VLT) else a for a in args]
+    # The .vlt files by their text (comments aside), not their paths, so every checkout shares
+    # the build.
+    flags = [_vlt_text(Path(a)) if a.endswith(".vlt") else a for a in args]
     return hashlib.sha256("\0".join([verilog_text, *flags]).encode()).hexdigest()[:16]
 
 
@@ -130,7 +139,7 @@ def build(config: HarmonicConfig, sim: str, *, waves: bool = False, quiet: bool 
     """The simulator build of ``config``'s design, made once and cached (``cache_dir``)."""
     env = simulator_env(sim)
     text = design_verilog(config, "top")
-    args = _build_args(sim, waves)
+    args = _build_args(sim, waves, config.n_clusters)
     tag = f"{sim}-fst" if waves else sim
     path = cache_dir() / f"{tag}-{_design_key(text, args)}"
     stamp = path / "built.json"
