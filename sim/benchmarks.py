@@ -33,13 +33,14 @@ import numpy as np
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 from sim import golden
 from sim.golden import kernel as kernels
+from sim.hardware import runner
 from sim.maps import generators, load_map
 
 __all__ = ["median_time", "float64_step", "map_block", "goal_grid", "float64_iteration_time",
            "exact_iteration_time", "reference_iteration_time", "iteration_times",
            "timed_jacobi", "ScheduleTiming", "schedule_timing", "iteration_speed",
            "compile_times", "plan_timing", "whole_plans", "peak_memory", "schedule_work",
-           "main"]
+           "SIMULATOR_RUNS", "simulator_speed", "main"]
 
 ROOT = Path(__file__).resolve().parents[1]
 MAPS = ROOT / "examples" / "maps" / "movingai"
@@ -465,6 +466,50 @@ def schedule_work() -> list[dict]:
     return out
 
 
+#: Simulator speed: (simulator, configuration, cycles run). The small array is the demo's
+#: design, the large one the paper's; the cycles keep each measurement to a minute or two.
+SIMULATOR_RUNS = (
+    ("verilator", HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=96), 400_000),
+    ("verilator", HarmonicConfig(blocks=(2, 2)), 40_000),
+    ("icarus", HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=96), 4_000),
+    ("icarus", HarmonicConfig(blocks=(2, 2)), 400),
+)
+
+
+def simulator_speed(runs=SIMULATOR_RUNS, sims=runner.SIMULATORS) -> list[dict]:
+    """Cycles per second of each simulator on the generated design, the build apart.
+
+    The map is ``den009d`` cut to the environment with its goal at 12,28, loaded through
+    the host bus; the design then runs the given cycles with the bench waiting on one timer
+    (no Python per clock), and the speed is those cycles over the wall and the CPU seconds
+    of the simulator process. ``build_s`` is the build's own time as recorded when it was
+    made (``build_cached`` says whether this run found it in the cache).
+    """
+    grid = load_map(MAPS / "den009d.map")
+    out = []
+    for sim, config, cycles in runs:
+        if sim not in sims:
+            continue
+        er, ec = config.env_shape
+        free = grid.free[:er, :ec]
+        problem = golden.prepare(free, [(12, 28)], config)
+        t0 = time.perf_counter()
+        made = runner.build(config, sim)
+        build_wall = time.perf_counter() - t0
+        hw = runner.run_problems(config, [runner.Problem(problem.const, problem.sat,
+                                                         run_cycles=cycles)], sim=sim)[0]
+        out.append({
+            "simulator": sim, "array": f"{config.rows}x{config.cols}",
+            "blocks": f"{config.blocks[0]}x{config.blocks[1]}", "pmax": config.pmax,
+            "nodes": config.rows * config.cols, "build_s": made.seconds,
+            "build_cached": not made.made_now, "build_wall_s": round(build_wall, 1),
+            "load_s": round(hw["load_seconds"], 2), "cycles": hw["sim_clocks"],
+            "run_s": round(hw["sim_seconds"], 2), "cycles_per_s": hw["cycles_per_second"],
+            "cycles_per_cpu_s": hw["cycles_per_cpu_second"],
+        })
+    return out
+
+
 def _table(rows: list[dict], keys: list[str]) -> str:
     def fmt(v):
         return f"{v:.4g}" if isinstance(v, float) else str(v)
@@ -481,6 +526,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--reference-plans", action="store_true",
                     help="also run the whole plans on the numpy reference (minutes)")
+    ap.add_argument("--sim", action="append", choices=runner.SIMULATORS,
+                    help="simulators of the simulator-speed section (default: both)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -493,9 +540,11 @@ def main(argv=None) -> int:
     plans = whole_plans(args.reference_plans)
     memory = peak_memory()
     work = schedule_work()
+    sims = simulator_speed(sims=args.sim or runner.SIMULATORS)
     (out / "bench.json").write_text(json.dumps(
         {"float64_iteration_s": t_float, "iteration": speed, "compile": compiled,
-         "plans": plans, "memory": memory, "schedule": work}, indent=2) + "\n")
+         "plans": plans, "memory": memory, "schedule": work, "simulators": sims},
+        indent=2) + "\n")
     c = DEFAULT
     md = ["# Benchmarks", "",
           f"## One iteration of a {c.rows}x{c.cols} block (median CPU time)", "",
@@ -519,7 +568,11 @@ def main(argv=None) -> int:
           "", _table(work, ["map", "array", "blocks", "final_precision", "block_iterations",
                             "node_updates", "plain_iterations_at_pmax", "plain_node_updates",
                             "node_update_ratio", "cycles", "plain_cycles_same_array",
-                            "cycle_ratio"]), ""]
+                            "cycle_ratio"]),
+          "", "## Simulators on the generated design (run apart from build and bus load)", "",
+          _table(sims, ["simulator", "array", "blocks", "pmax", "nodes", "build_s",
+                        "build_cached", "load_s", "cycles", "run_s", "cycles_per_s",
+                        "cycles_per_cpu_s"]), ""]
     (out / "bench.md").write_text("\n".join(md))
     print("\n".join(md))
     print(f"wrote {out}/bench.json and {out}/bench.md")
