@@ -10,13 +10,14 @@ from __future__ import annotations
 from amaranth.back import verilog
 
 from hdl.array import Array
+from hdl.board import SIM_CLOCKS_PER_BIT, SIM_TIMEOUT, LinkedTop
 from hdl.cluster import Cluster
 from hdl.node import Node
 from hdl.params import HarmonicConfig
 from hdl.top import HarmonicTop
 
 __all__ = ["UNITS", "CLUSTER_MODULE", "build_unit", "unit_verilog", "build_top",
-           "cluster_verilog", "design_verilog"]
+           "cluster_verilog", "design_verilog", "linked_verilog"]
 
 #: Units that can be written on their own (top module named as the unit).
 UNITS = ("node", "cluster", "array")
@@ -61,3 +62,12 @@ def cluster_verilog(config: HarmonicConfig) -> str:
 def design_verilog(config: HarmonicConfig, name: str = "top") -> str:
     """Verilog of the whole design in one text: the cluster module, then the top ``name``."""
     return cluster_verilog(config) + "\n" + verilog.convert(build_top(config), name=name)
+
+
+def linked_verilog(config: HarmonicConfig, name: str = "uart_top", *,
+                   clocks_per_bit: int = SIM_CLOCKS_PER_BIT, timeout: int = SIM_TIMEOUT) -> str:
+    """Verilog of the design behind the UART bridge (:class:`hdl.board.LinkedTop`): the
+    cluster module, then the top ``name`` with ports ``rx``, ``tx``, ``clk``, ``rst``."""
+    top = LinkedTop(_check_config(config), clocks_per_bit, timeout,
+                    cluster_module=CLUSTER_MODULE)
+    return cluster_verilog(config) + "\n" + verilog.convert(top, name=name)
