@@ -1,4 +1,5 @@
-"""The ``harmonic`` command line: ``plan``, ``precision``, ``generate``, ``simulate``, ``report``.
+"""The ``harmonic`` command line: ``plan``, ``precision``, ``generate``, ``simulate``, ``build``,
+``board run``, ``report``.
 
 Bad input gets one line on stderr and exit status 2, and nothing is written to ``--out``.
 """
@@ -10,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-from gen import generate, simulate
+from gen import board, generate, simulate
 from gen.options import (Staging, Progress, UsageError, add_config_args, add_map_args, choose,
                          config_from_args, describe_window, load_map_input, show_probe,
                          world_values)
@@ -147,9 +148,22 @@ def _parser() -> argparse.ArgumentParser:
     add_map_args(sim, scenarios=False)
     add_config_args(sim)
     sim.add_argument("--sim", default="icarus", help="icarus or verilator")
+    sim.add_argument("--link", default="bus",
+                     help="bus (driven directly) or uart (through the UART bridge)")
     sim.add_argument("--out", required=True, metavar="DIR")
     sim.add_argument("-q", "--quiet", action="store_true")
     sim.set_defaults(func=cmd_simulate)
+
+    build = sub.add_parser("build", help="bitstream of the design for a board (PyPI tools)")
+    board.add_build_args(build)
+    build.set_defaults(func=board.cmd_build)
+
+    brd = sub.add_parser("board", help="run a job on a board")
+    brd_sub = brd.add_subparsers(dest="board_command", required=True)
+    brun = brd_sub.add_parser("run", help="the simulate job against a board on a serial port")
+    add_map_args(brun, scenarios=False)
+    board.add_run_args(brun)
+    brun.set_defaults(func=board.cmd_board_run)
 
     rep = sub.add_parser("report", help="rerun the paper's experiments into DIR/report.md")
     rep.add_argument("--out", required=True, metavar="DIR")

@@ -18,8 +18,8 @@ import numpy as np
 from gen.options import Staging, UsageError, choose, load_map_input
 from sim import golden
 from sim.golden import bignum
-from sim.hardware.runner import (SIMULATORS, SimulationError, compare, compare_decisions,
-                                 golden_replay, run_hardware)
+from sim.hardware.runner import (LINKS, SIMULATORS, SimulationError, compare,
+                                 compare_decisions, golden_replay, run_hardware)
 from sim.planning.outputs import write_outputs
 from sim.planning.planner import (GoalRun, PlanResult, optimal_lengths, path_records,
                                   trace_paths)
@@ -38,11 +38,22 @@ class _HwDecision:
         self.valid, self.dx, self.dy = valid, dx, dy
 
 
-def cmd_simulate(args) -> int:
-    """The command: check the input, run the hardware and the golden model, write."""
-    if args.sim not in SIMULATORS:
-        raise UsageError(f"--sim {args.sim!r}: unknown simulator; choose "
-                         f"{' or '.join(SIMULATORS)}")
+def cmd_simulate(args, hardware=None) -> int:
+    """The command: check the input, run the hardware and the golden model, write.
+
+    ``hardware`` replaces the simulator (``harmonic board run``): called as
+    :func:`~sim.hardware.runner.run_hardware` is, it returns the same dict.
+    """
+    if hardware is None:
+        if args.sim not in SIMULATORS:
+            raise UsageError(f"--sim {args.sim!r}: unknown simulator; choose "
+                             f"{' or '.join(SIMULATORS)}")
+        link = getattr(args, "link", "bus")
+        if link not in LINKS:
+            raise UsageError(f"--link {link!r}: unknown link; choose {' or '.join(LINKS)}")
+
+        def hardware(*a, **k):
+            return run_hardware(*a, sim=args.sim, link=link, **k)
     inp = load_map_input(args)
     grid = inp.grid
     goals = inp.goals
@@ -66,8 +77,7 @@ def cmd_simulate(args) -> int:
     decide_cells = free_cells if all_cells else [tuple(s) for s in starts]
     t0 = time.perf_counter()
     try:
-        hw = run_hardware(config, problem.const, problem.sat, decide=decide_cells, sim=args.sim,
-                          quiet=args.quiet)
+        hw = hardware(config, problem.const, problem.sat, decide=decide_cells, quiet=args.quiet)
     except SimulationError as exc:
         raise UsageError(str(exc)) from None
     seconds = time.perf_counter() - t0
@@ -98,6 +108,7 @@ def cmd_simulate(args) -> int:
             "simulation_seconds": round(seconds, 2),
             "cycles_per_second": round(hw["sim_clocks"] / max(hw["sim_seconds"], 1e-9)),
             "decisions_checked": len(hw["decisions"]),
+            **({"link": hw["link"]} if "link" in hw else {}),
             "robot_decisions": "hardware" if all_cells else "golden, on the hardware's values",
         })
     with staging as tmp:

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hdl.emit import design_verilog
+from hdl.emit import design_verilog, linked_verilog
 from hdl.params import HarmonicConfig
 from sim import golden
 from sim.golden import bignum
@@ -38,6 +38,9 @@ SIMULATORS = ("icarus", "verilator")
 #: an input changes; -g2005 (the last flag wins) restores the evaluation at time 0.
 ICARUS_ARGS = ["-g2005"]
 ROOT = Path(__file__).resolve().parents[2]
+#: Host links: the toplevel and the cocotb bench of each (``--link``).
+LINKS = {"bus": ("top", "sim.hardware.testbench_top"),
+         "uart": ("uart_top", "sim.hardware.testbench_uart")}
 
 
 class SimulationError(RuntimeError):
@@ -73,9 +76,10 @@ def _design_key(verilog_text: str) -> str:
     return hashlib.sha256(verilog_text.encode()).hexdigest()[:16]
 
 
-def _build(config: HarmonicConfig, sim: str, env: dict, quiet: bool):
+def _build(config: HarmonicConfig, sim: str, env: dict, quiet: bool, link: str = "bus"):
     """The simulator build of ``config``'s design, made once and cached."""
-    text = design_verilog(config, "top")
+    toplevel = LINKS[link][0]
+    text = design_verilog(config, toplevel) if link == "bus" else linked_verilog(config, toplevel)
     build = cache_dir() / f"{sim}-{_design_key(text)}"
     stamp = build / "built.json"
     if stamp.exists():
@@ -85,11 +89,11 @@ def _build(config: HarmonicConfig, sim: str, env: dict, quiet: bool):
     with open(build / "build.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not stamp.exists():
-            _build_locked(text, sim, env, quiet, build, stamp)
+            _build_locked(text, sim, env, quiet, build, stamp, toplevel)
     return build
 
 
-def _build_locked(text, sim, env, quiet, build, stamp):
+def _build_locked(text, sim, env, quiet, build, stamp, toplevel="top"):
     from cocotb_tools.runner import get_runner
 
     t0 = time.perf_counter()
@@ -103,7 +107,7 @@ def _build_locked(text, sim, env, quiet, build, stamp):
             kwargs["build_args"] = ICARUS_ARGS
         if sim == "verilator":
             kwargs["build_args"] = ["-Wno-fatal", "-O3"]
-        runner.build(sources=[build / "top.v"], hdl_toplevel="top", build_dir=build,
+        runner.build(sources=[build / "top.v"], hdl_toplevel=toplevel, build_dir=build,
                      always=True, log_file=build / "build.log", **kwargs)
     except (SystemExit, Exception) as exc:  # the runner exits on a failed build
         raise SimulationError(f"{sim} build failed ({exc}); see {build / 'build.log'}") from None
@@ -121,7 +125,7 @@ def _build_locked(text, sim, env, quiet, build, stamp):
 
 def run_hardware(config: HarmonicConfig, const: np.ndarray, sat: np.ndarray, *,
                  events=(), decide=(), sim: str = "icarus", quiet: bool = True,
-                 waves: bool = False) -> dict:
+                 waves: bool = False, link: str = "bus", bench: dict | None = None) -> dict:
     """Run the design on one problem in cocotb and return what the bench read back.
 
     Parameters
@@ -132,14 +136,20 @@ def run_hardware(config: HarmonicConfig, const: np.ndarray, sat: np.ndarray, *,
         Written ``clock`` cycles after the start.
     decide : iterable of (x, y)
         Cells whose decision is read after the run.
+    link : ``"bus"`` or ``"uart"``
+        The host bus driven directly, or through the UART bridge (:data:`LINKS`).
+    bench : dict, optional
+        More job keys for the bench (``testbench_uart``: ``checks``).
     """
+    if link not in LINKS:
+        raise SimulationError(f"unknown link {link!r}; choose {' or '.join(LINKS)}")
     env = simulator_env(sim)
-    build = _build(config, sim, env, quiet)
+    build = _build(config, sim, env, quiet, link)
     work = Path(tempfile.mkdtemp(prefix="run-", dir=build))
     try:
         job = {"config": config.as_dict(), "const": const.astype(int).tolist(),
                "sat": sat.astype(int).tolist(), "events": [list(e) for e in events],
-               "decide": [list(d) for d in decide]}
+               "decide": [list(d) for d in decide], **(bench or {})}
         (work / "job.json").write_text(json.dumps(job))
         run_env = dict(os.environ, **env, HARMONIC_JOB=str(work / "job.json"),
                        HARMONIC_RESULT=str(work / "result.json"),
@@ -147,7 +157,7 @@ def run_hardware(config: HarmonicConfig, const: np.ndarray, sat: np.ndarray, *,
                        COCOTB_RESULTS_FILE=str(work / "results.xml"))
         if waves:
             run_env["WAVES"] = "1"
-        code = _run_test(sim, build, work, run_env)
+        code = _run_test(sim, build, work, run_env, *LINKS[link])
         failures = _failures(work / "results.xml")
         if code != 0 or failures or not (work / "result.json").exists():
             log = (work / "sim.log")
@@ -163,12 +173,13 @@ def run_hardware(config: HarmonicConfig, const: np.ndarray, sat: np.ndarray, *,
             shutil.rmtree(work, ignore_errors=True)
 
 
-def _run_test(sim, build, work, env) -> int:
+def _run_test(sim, build, work, env, toplevel="top",
+              module="sim.hardware.testbench_top") -> int:
     """Run the cocotb test in a child process (a simulator may only start once per process)."""
     code = (
         "from cocotb_tools.runner import get_runner\n"
         f"r = get_runner({sim!r})\n"
-        f"r.test(test_module='sim.hardware.testbench_top', hdl_toplevel='top', hdl_toplevel_lang='verilog', "
+        f"r.test(test_module={module!r}, hdl_toplevel={toplevel!r}, hdl_toplevel_lang='verilog', "
         f"build_dir={str(build)!r}, "
         f"test_dir={str(work)!r}, results_xml={str(work / 'results.xml')!r}, "
         f"timescale=('1ns', '1ps'), log_file={str(work / 'sim.log')!r})\n")

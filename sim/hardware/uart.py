@@ -168,8 +168,10 @@ class CocotbUartPort:
         self.bit_ns = clocks_per_bit * period_ns
         self.received = bytearray()
         self._event = Event()
-        self.corrupt = None  # a function (index, byte) -> byte: the tests' damaged line
-        self._sent = 0
+        #: The tests' damaged line: a function (index of the byte, byte) -> byte or None (lost).
+        self.corrupt = None
+        #: Bytes sent so far.
+        self.sent = 0
         rx.value = 1
         self._task = cocotb.start_soon(self._receive())
 
@@ -190,8 +192,8 @@ class CocotbUartPort:
     async def send(self, data: bytes) -> None:
         for byte in data:
             if self.corrupt is not None:
-                byte = self.corrupt(self._sent, byte)
-            self._sent += 1
+                byte = self.corrupt(self.sent, byte)
+            self.sent += 1
             if byte is None:
                 continue  # the damaged line lost it
             for bit in [0] + [(byte >> i) & 1 for i in range(8)] + [1]:

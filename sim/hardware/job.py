@@ -1,0 +1,90 @@
+"""The host's planning job, over any transport: what a simulation bench and a board both run.
+
+:func:`run_job` identifies the design, loads the map, starts, sends the events at their
+clocks, waits for the end and reads back the counters, every value and the decisions asked
+for, through :class:`~sim.hardware.host.HostSession`. The caller holds the answers against
+the golden model (:func:`sim.hardware.runner.compare`); the transport (cocotb bus, cocotb
+UART, serial port) is the only difference between the places it runs.
+"""
+
+from __future__ import annotations
+
+from hdl.host import REGISTERS
+from hdl.params import HarmonicConfig
+from sim.hardware.codec import Status
+from sim.hardware.host import HardwareError, HostSession
+
+__all__ = ["run_job"]
+
+#: Clocks between an event write and the read of its acceptance (the host bus's read latency
+#: plus margin), and the clocks the job counts for that exchange.
+EVENT_SETTLE = 2
+EVENT_STEP = 8
+
+
+async def run_job(transport, config: HarmonicConfig, const, sat, *, events=(), decide=(),
+                  poll: int = 500) -> dict:
+    """Run one problem on the design behind ``transport`` and return what it read back.
+
+    Parameters
+    ----------
+    transport
+        A bus transport (``write_many``, ``read_many``, ``wait``).
+    const, sat : nested lists or arrays of 0/1
+        Environment-sized constant flags and Sat bits.
+    events : iterable of (clock, kind, x, y)
+        Written about ``clock`` cycles after the start (the hardware's own cycle counter at
+        acceptance is what is returned).
+    decide : iterable of (x, y)
+        Cells whose decision is read after the run.
+    poll : int
+        Clocks between two reads of ``STATUS``.
+
+    Returns
+    -------
+    dict
+        ``status``, ``precision``, ``cycles``, ``block_iterations``, ``sweeps``,
+        ``events_applied``, ``events`` (accepted ``[cycle, kind, x, y]``), ``values``
+        (decimal strings), ``flags``, ``decisions``.
+    """
+    host = HostSession(transport, config)
+    await host.identify()
+    await host.load_map(const, sat)
+    await host.start()
+    clock = 0
+    accepted = []
+    for at, kind, x, y in sorted(events):
+        if at > clock:
+            await transport.wait(at - clock)
+            clock = at
+        await host.event(kind, x, y)
+        await transport.wait(EVENT_SETTLE)
+        status, ev_cycle = await transport.read_many([REGISTERS["STATUS"],
+                                                      REGISTERS["EVENT_CYCLE"]])
+        if Status.decode(status).dropped:
+            raise HardwareError(f"event {kind} at {x},{y} was dropped")
+        accepted.append([ev_cycle, kind, x, y])
+        clock += EVENT_STEP
+    await transport.wait(EVENT_STEP)
+    status = await host.wait_done(poll)
+    counters = await host.counters()
+    values, flags = await host.read_values(status.precision)
+
+    decisions = []
+    for x, y in decide:
+        d = await host.decide(x, y)
+        decisions.append({"x": x, "y": y, "valid": int(d.valid), "triangle": d.triangle,
+                          "dx": d.dx, "dy": d.dy,
+                          "position": [d.local_x, d.local_y, d.block, int(d.inside)]})
+    return {
+        "status": status.state,
+        "precision": status.precision,
+        "cycles": counters.cycles,
+        "block_iterations": counters.block_iterations,
+        "sweeps": counters.sweeps,
+        "events_applied": counters.events,
+        "events": accepted,
+        "values": [[str(v) for v in row] for row in values],
+        "flags": flags.astype(int).tolist(),
+        "decisions": decisions,
+    }
