@@ -36,7 +36,7 @@ LEDS = ("running", "complete", "incomplete", "rising", "stuck seen", "UART activ
 #: The simulated link (``harmonic simulate --link uart``): a fast line, so that a run's host
 #: traffic takes few clocks, and a timeout of 40 bit times (the testbench sends frames
 #: without gaps).
-SIM_CLOCKS_PER_BIT = 8
+SIM_CLOCKS_PER_BIT = 4
 SIM_TIMEOUT = 40 * SIM_CLOCKS_PER_BIT
 
 #: Baud rate error the bridge accepts (clock / baud rounded to whole clocks).

@@ -122,8 +122,9 @@ class UartRx(wiring.Component):
             with m.State("IDLE"):
                 m.d.comb += self.idle.eq(1)
                 with m.If(~line):
-                    # First sample in the middle of bit 0: one and a half bit times on.
-                    m.d.sync += [timer.eq(n + n // 2 - 1), bit.eq(0)]
+                    # First sample in the middle of bit 0: one and a half bit times after the
+                    # start bit's edge, of which the synchroniser and this state took three.
+                    m.d.sync += [timer.eq(n + n // 2 - 3), bit.eq(0)]
                     m.next = "BITS"
             with m.State("BITS"):
                 with m.If(timer != 0):

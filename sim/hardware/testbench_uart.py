@@ -3,7 +3,7 @@
 The same job as :mod:`sim.hardware.testbench_top` (:func:`sim.hardware.job.run_job`), with the
 host's bus transactions carried by :class:`sim.hardware.uart.UartLink` over a UART model
 instead of driven on the bus ports. Job file and result file as there; the job key ``checks``
-(true) first runs :func:`bridge_checks`: every kind of host-bus operation round-trips, and
+(true, or ``"full"`` for the long bursts too) first runs :func:`bridge_checks`: every kind of host-bus operation round-trips, and
 damaged frames (a flipped bit, a lost byte, an unknown command) are refused, reported and
 not applied. The result then has ``checks``, and ``link`` (bytes and frames moved).
 """
@@ -22,8 +22,8 @@ from cocotb.utils import get_sim_time
 from hdl.board import SIM_CLOCKS_PER_BIT, SIM_TIMEOUT
 from hdl.host import ID_VALUE, REGISTERS, ram_address
 from hdl.params import HarmonicConfig
-from hdl.uart import (ANSWER_CHECKSUM, ANSWER_COMMAND, ANSWER_TIMEOUT, OP_READ, OP_WRITE,
-                      crc8)
+from hdl.uart import (ANSWER_CHECKSUM, ANSWER_COMMAND, ANSWER_TIMEOUT, MAX_BURST, OP_READ,
+                      OP_WRITE, crc8)
 from sim.hardware.codec import Status
 from sim.hardware.job import run_job
 from sim.hardware.uart import CocotbUartPort, LinkError, UartLink, command_frame
@@ -49,9 +49,10 @@ async def _refused(link: UartLink, frame: bytes, words: int) -> int | None:
     return None
 
 
-async def bridge_checks(link: UartLink, port: CocotbUartPort, config: HarmonicConfig) -> dict:
+async def bridge_checks(link: UartLink, port: CocotbUartPort, config: HarmonicConfig, *,
+                        full: bool = False) -> dict:
     """Every host-bus operation through the bridge, and damaged frames; returns what was
-    seen (the pytest side asserts on it)."""
+    seen (the pytest side asserts on it). ``full`` adds bursts longer than one command."""
     out = {}
     out["id"] = (await link.read_many([REGISTERS["ID"]]))[0] == ID_VALUE
     # Registers: single writes, a burst of consecutive registers, reads back in one burst.
@@ -66,10 +67,11 @@ async def bridge_checks(link: UartLink, port: CocotbUartPort, config: HarmonicCo
            for k in range(config.n_clusters) for w in range(8)]
     await link.write_many(ram)
     out["ram"] = await link.read_many([a for a, _ in ram]) == [d for _, d in ram]
-    # A burst longer than one command (split by the link).
-    long = [(ram_address(config, 0, w), w * 3 & 0x3FFFF) for w in range(300)]
-    await link.write_many(long)
-    out["ram_long"] = await link.read_many([a for a, _ in long]) == [d for _, d in long]
+    if full:
+        # Longer than one command: a whole MAX_BURST command and the rest in another.
+        long = [(ram_address(config, 0, w), w * 3 & 0x3FFFF) for w in range(MAX_BURST + 4)]
+        await link.write_many(long)
+        out["ram_long"] = await link.read_many([a for a, _ in long]) == [d for _, d in long]
     # Event and control writes: a set-goal event while idle is accepted and counted.
     await link.write_many([(REGISTERS["EVENT"], 0)])
     status = Status.decode((await link.read_many([REGISTERS["STATUS"]]))[0])
@@ -109,7 +111,8 @@ async def run_job_uart(dut):
     await ClockCycles(dut.clk, 3)
     dut.rst.value = 0
     await ClockCycles(dut.clk, 3)
-    checks = await bridge_checks(link, port, config) if job.get("checks") else None
+    checks = (await bridge_checks(link, port, config, full=job["checks"] == "full")
+              if job.get("checks") else None)
     if checks is not None:
         # The checks wrote registers and RAM words: start again from reset.
         dut.rst.value = 1
