@@ -162,7 +162,7 @@ BOARDS = {
     "ulx3s-85f": BoardSpec(
         name="ulx3s-85f", platform=ULX3S_85F_Platform, part="LFE5U-85F", package="CABGA381",
         oscillator_mhz=25.0, clock_mhz=25.0, baud=1_000_000,
-        config=HarmonicConfig(array=(30, 54), cluster=(3, 6), blocks=(2, 2), pmax=255)),
+        config=HarmonicConfig(array=(36, 54), cluster=(3, 6), blocks=(2, 2), pmax=255)),
 }
 
 
