@@ -28,7 +28,7 @@ import numpy as np
 from gen import simulate
 from gen.options import Staging, UsageError
 from gen.timing import ToolNotFoundError, find_tool
-from hdl.board import BOARDS, BoardTop
+from hdl.board import BOARDS, BoardTop, clocks_per_bit, pll_dividers
 from hdl.emit import CLUSTER_MODULE, cluster_verilog
 from hdl.params import HarmonicConfig
 from hdl.uart import MAX_BURST
@@ -65,6 +65,9 @@ def add_run_args(p) -> None:
     p.add_argument("--board", default=next(iter(BOARDS)), help=f"one of {', '.join(BOARDS)}")
     p.add_argument("--port", required=True, metavar="DEV", help="serial port (/dev/ttyUSB0)")
     p.add_argument("--baud", type=int)
+    p.add_argument("--schedule", metavar="P1,P2,...", help="precision levels (default "
+                   "arithmetic up to the board's pmax)")
+    p.add_argument("--precision", type=int, metavar="P", help="a single precision level")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("-q", "--quiet", action="store_true")
 
@@ -113,9 +116,9 @@ def board_spec(args):
         spec = replace(spec, config=config,
                        clock_mhz=getattr(args, "clock", None) or spec.clock_mhz,
                        baud=args.baud or spec.baud)
-        spec.clocks_per_bit  # noqa: B018  (checks that the clock makes the baud rate)
+        clocks_per_bit(spec.clock_mhz * 1e6, spec.baud)
         if spec.clock_mhz != spec.oscillator_mhz:
-            BoardTop(spec)  # checks the PLL setting
+            pll_dividers(spec.oscillator_mhz, spec.clock_mhz)
     except (TypeError, ValueError) as exc:
         raise UsageError(str(exc)) from None
     return spec
@@ -250,10 +253,11 @@ def cmd_board_run(args) -> int:
         if replace(config, schedule=c.schedule) != c:
             raise UsageError(f"the map needs configuration {config.describe()}, the board "
                              f"has {spec.config.describe()}: choose flags that match it")
-        port = SerialPort(args.port, spec.baud, spec.clock_mhz * 1e6)
-        link = UartLink(port, answer_timeout_s=1.0,
-                        recovery_cycles=2 * spec.timeout_clocks)
+        port = None
         try:
+            port = SerialPort(args.port, spec.baud, spec.clock_mhz * 1e6)
+            link = UartLink(port, answer_timeout_s=1.0,
+                            recovery_cycles=2 * spec.timeout_clocks)
             t0 = time.perf_counter()
             result = asyncio.run(run_job(link, config, const, sat, events=events,
                                          decide=decide))
@@ -267,7 +271,8 @@ def cmd_board_run(args) -> int:
         except LinkError as exc:
             raise UsageError(f"board on {args.port}: {exc}") from None
         finally:
-            port.close()
+            if port is not None:
+                port.close()
 
     args.sim = f"board {spec.name} on {args.port}"
     return simulate.cmd_simulate(args, hardware=on_board)

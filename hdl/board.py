@@ -17,7 +17,7 @@ configuration chosen for its part (``docs/board.md`` says how it was chosen and 
 from dataclasses import dataclass
 
 from amaranth.hdl import ClockDomain, ClockSignal, Instance, Module, Signal
-from amaranth.lib import wiring
+from amaranth.lib import io, wiring
 from amaranth.lib.cdc import ResetSynchronizer
 from amaranth.lib.wiring import In, Out
 from amaranth_boards.ulx3s import ULX3S_85F_Platform
@@ -213,7 +213,9 @@ class BoardTop(wiring.Component):
         m = Module()
         spec = self.spec
         # -- clock and reset ------------------------------------------------------------------
-        osc = platform.request(platform.default_clk, 0).i
+        m.submodules.osc_buffer = osc_buffer = io.Buffer(
+            "i", platform.request(platform.default_clk, 0, dir="-"))
+        osc = osc_buffer.i
         m.domains.sync = ClockDomain("sync")
         locked = Signal()
         if spec.clock_mhz == spec.oscillator_mhz:
@@ -242,18 +244,22 @@ class BoardTop(wiring.Component):
         por = Signal(16)
         with m.If(~por.all()):
             m.d.por += por.eq(por + 1)
-        button = platform.request("button_fire", 0)
+        m.submodules.button = button = io.Buffer("i", platform.request("button_fire", 0,
+                                                                        dir="-"))
         m.submodules.reset_sync = ResetSynchronizer(~locked | ~por.all() | button.i,
                                                     domain="sync")
 
         # -- the design, the serial line, the LEDs --------------------------------------------
         m.submodules.linked = linked = self.linked
-        uart = platform.request("uart", 0)
-        m.d.comb += [linked.rx.eq(uart.rx.i), uart.tx.o.eq(linked.tx)]
+        uart = platform.request("uart", 0, dir="-")
+        m.submodules.uart_rx = uart_rx = io.Buffer("i", uart.rx)
+        m.submodules.uart_tx = uart_tx = io.Buffer("o", uart.tx)
+        m.d.comb += [linked.rx.eq(uart_rx.i), uart_tx.o.eq(linked.tx)]
         heartbeat = Signal(range(int(spec.clock_mhz * 1e6)))
         m.d.sync += heartbeat.eq(heartbeat + 1)
         shown = [linked.status == 1, linked.status == 2, linked.status == 3, linked.rising,
                  linked.stuck_any, linked.activity, linked.fault, heartbeat[-1]]
         for i, value in enumerate(shown):
-            m.d.comb += platform.request("led", i).o.eq(value)
+            m.submodules[f"led_{i}"] = led = io.Buffer("o", platform.request("led", i, dir="-"))
+            m.d.comb += led.o.eq(value)
         return m

@@ -222,7 +222,7 @@ class SerialPort:
     Parameters
     ----------
     device : str
-        ``/dev/ttyUSB0``, ``COM3``, ...
+        ``/dev/ttyUSB0``, ``COM3``, or a pyserial URL (``rfc2217://host:port``, ``loop://``).
     baud : int
     clock_hz : float
         The board's clock (``sleep`` turns cycles into seconds).
@@ -230,7 +230,7 @@ class SerialPort:
 
     def __init__(self, device: str, baud: int, clock_hz: float):
         try:
-            self.serial = serial.Serial(device, baudrate=baud, timeout=0.5)
+            self.serial = serial.serial_for_url(device, baudrate=baud, timeout=0.5)
         except (serial.SerialException, OSError) as exc:
             raise LinkError(f"cannot open serial port {device}: {exc}") from None
         self.clock_hz = clock_hz
