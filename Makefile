@@ -11,7 +11,7 @@ DEMO   ?= build/demo
 
 export PYTHONWARNINGS ?= error::DeprecationWarning:amaranth
 
-.PHONY: help venv test test-slow demo synth synth-top lint bench report report-quick clean check-iverilog
+.PHONY: help venv test test-slow demo synth synth-top lint bench report report-quick board clean check-iverilog
 
 help:
 	@echo "make demo       plan on a bundled real map, write the picture (build/demo)"
@@ -22,6 +22,7 @@ help:
 	@echo "make lint       verilator -Wall lint of the default design"
 	@echo "make bench      speed benchmarks (JSON + table in build/bench)"
 	@echo "make report     rerun the paper's experiments (build/report/report.md, ~5 min)"
+	@echo "make board      ULX3S-85F bitstream with the PyPI tools (build/board, about an hour)"
 	@echo "make clean      remove build outputs and the virtual environment"
 
 $(STAMP): pyproject.toml
@@ -37,7 +38,7 @@ check-iverilog:
 	  echo "Icarus Verilog is missing: apt-get install iverilog"; exit 1; }
 
 test: $(STAMP) check-iverilog
-	$(PY) -m pytest -q -n $(JOBS) -m "not slow"
+	$(PY) -m pytest -q -n $(JOBS) -m "not slow and not board"
 
 test-slow: $(STAMP) check-iverilog
 	$(PY) -m pytest -q -n $(JOBS) -m slow
@@ -77,6 +78,12 @@ report: $(STAMP)
 
 report-quick: $(STAMP)
 	$(BIN)/harmonic report --quick --out build/report-quick
+
+# The board's bitstream and reports (build/board/report.md), then the marked build test
+# (a small configuration's bitstream must meet the board clock). PyPI tools only.
+board: $(STAMP)
+	$(BIN)/harmonic build --board ulx3s-85f --out build/board
+	$(PY) -m pytest -q -m board
 
 clean:
 	rm -rf build sim_build $(VENV) *.egg-info

@@ -33,10 +33,10 @@ from hdl.emit import CLUSTER_MODULE, cluster_verilog
 from hdl.params import HarmonicConfig
 from hdl.uart import MAX_BURST
 from sim.hardware.job import run_job
-from sim.hardware.uart import LinkError, SerialPort, UartLink
+from sim.hardware.uart import LinkError, SerialPort, UartLink, traffic
 
-__all__ = ["NAME", "board_spec", "build_board", "cmd_build", "cmd_board_run",
-           "add_build_args", "add_run_args"]
+__all__ = ["NAME", "board_spec", "build_board", "write_reports", "uart_figures", "cmd_build",
+           "cmd_board_run", "add_build_args", "add_run_args"]
 
 #: Base name of the build's files.
 NAME = "harmonic_board"
@@ -156,14 +156,34 @@ def build_board(spec, out: Path, *, seed: int = 1, quiet: bool = True) -> dict:
     say(f"placed and routed in {pnr_s:.0f} s; ecppack ...")
     pack_s = _tool([*ecppack, "--compress", "--input", f"{NAME}.config", "--bit",
                     f"{NAME}.bit", "--svf", f"{NAME}.svf"], out, "ecppack.log", "ecppack")
-    pnr = json.loads((out / "nextpnr.json").read_text())
-    report = _report(spec, out, pnr, seed, {
+    return write_reports(spec, out, seed, {
         "elaborate": round(elaborate_s, 1), "yosys": round(synth_s, 1),
         "nextpnr": round(pnr_s, 1), "ecppack": round(pack_s, 1),
         "total": round(time.monotonic() - t_start, 1)})
+
+
+def write_reports(spec, out: Path, seed: int, seconds: dict) -> dict:
+    """``report.json`` and ``report.md`` of a finished build in ``out`` (from nextpnr's
+    report and the bitstream); returns the report."""
+    out = Path(out)
+    pnr = json.loads((out / "nextpnr.json").read_text())
+    report = _report(spec, out, pnr, seed, seconds)
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (out / "report.md").write_text(_table(report))
     return report
+
+
+def uart_figures(spec) -> dict:
+    """Line time of the host traffic at the board's baud rate and configuration (8N1: ten
+    bits a byte; a command waits for its answer, so the two directions add up). The USB
+    round trip of each command comes on top: ``commands`` says how many there are."""
+    rate = spec.baud / 10
+    out = {"line_bytes_per_s": rate}
+    for name, t in traffic(spec.config, spec.config.pmax).items():
+        total = t["bytes_sent"] + t["bytes_received"]
+        out[name] = {**t, "seconds": round(total / rate, 3),
+                     "payload_bytes_per_s": round(4 * t["words"] / (total / rate))}
+    return out
 
 
 def _report(spec, out: Path, pnr: dict, seed: int, seconds: dict) -> dict:
@@ -186,6 +206,7 @@ def _report(spec, out: Path, pnr: dict, seed: int, seconds: dict) -> dict:
         "pll": spec.clock_mhz != spec.oscillator_mhz,
         "baud": spec.baud, "clocks_per_bit": spec.clocks_per_bit,
         "uart_timeout_ms": spec.timeout_ms, "max_burst_words": MAX_BURST,
+        "uart": uart_figures(spec),
         "seed": seed, "clocks": clocks, "fmax_mhz": worst,
         "design_clock": design, "meets_timing": meets,
         "utilization": util,
@@ -214,9 +235,15 @@ def _table(r: dict) -> str:
     for net, v in r["clocks"].items():
         rows.append((f"fmax {net}", f"{v['achieved_mhz']} MHz (constraint "
                                     f"{v['constraint_mhz']} MHz)"))
-    rows += [("meets timing", str(r["meets_timing"])),
-             ("UART", f"{r['baud']} baud, {r['clocks_per_bit']} clocks per bit"),
-             ("build time", ", ".join(f"{k} {v} s" for k, v in r["seconds"].items())),
+    rows.append(("meets timing", str(r["meets_timing"])))
+    rows.append(("UART", f"{r['baud']} baud, {r['clocks_per_bit']} clocks per bit, "
+                         f"{r['uart']['line_bytes_per_s']:.0f} bytes/s on the line"))
+    for name in ("load", "verify", "read_values"):
+        t = r["uart"][name]
+        rows.append((f"UART {name} (p = pmax)", f"{t['words']} words in {t['commands']} "
+                     f"commands, {t['bytes_sent'] + t['bytes_received']} bytes, "
+                     f"{t['seconds']} s, {t['payload_bytes_per_s']} payload bytes/s"))
+    rows += [("build time", ", ".join(f"{k} {v} s" for k, v in r["seconds"].items())),
              ("bitstream", f"{r['bitstream']['bit']}: {r['bitstream']['bit_bytes']} bytes"),
              ("program", f"`{r['program']}`")]
     lines = ["| item | value |", "|---|---|"] + [f"| {a} | {b} |" for a, b in rows]

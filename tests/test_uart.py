@@ -20,7 +20,7 @@ from hdl.uart import (ANSWER_CHECKSUM, ANSWER_COMMAND, ANSWER_TIMEOUT, MAX_BURST
 from sim import golden
 from sim.golden import bignum
 from sim.hardware import runner as S
-from sim.hardware.uart import command_frame, runs
+from sim.hardware.uart import command_frame, frame_bytes, runs, traffic
 
 icarus = pytest.mark.skipif(shutil.which("iverilog") is None,
                             reason="Icarus Verilog is missing: apt-get install iverilog")
@@ -183,3 +183,21 @@ def test_unknown_link_refused():
     problem = _problem()
     with pytest.raises(S.SimulationError, match="unknown link 'pci'"):
         S.run_hardware(CONFIG, problem.const, problem.sat, link="pci")
+
+
+@pytest.mark.parametrize("op, count", [(OP_WRITE, 1), (OP_WRITE, 7), (OP_READ, 1),
+                                       (OP_READ, MAX_BURST)])
+def test_frame_bytes_match_the_frames(op, count):
+    sent, received = frame_bytes(op, count)
+    frame = command_frame(op, 0, [0] * count if op == OP_WRITE else count)
+    assert sent == len(frame)
+    assert received == (2 + 4 * count if op == OP_READ else 2)
+
+
+def test_traffic_of_a_small_design():
+    t = traffic(CONFIG, CONFIG.pmax)
+    # Two map words (flag, Sat) per cluster and block, one command each; the values of a
+    # cluster and block (pmax words and the flag) in one read command.
+    assert t["load"]["commands"] == 2 * CONFIG.n_blocks * CONFIG.n_clusters
+    assert t["read_values"]["commands"] == CONFIG.n_blocks * CONFIG.n_clusters
+    assert t["read_values"]["words"] == (CONFIG.pmax + 1) * CONFIG.n_blocks * CONFIG.n_clusters

@@ -20,14 +20,17 @@ from __future__ import annotations
 import asyncio
 
 import cocotb
+import numpy as np
 import serial
 from cocotb.triggers import ClockCycles, Event, FallingEdge, First, Timer
 
-from hdl.uart import (ANSWER_CHECKSUM, ANSWER_COMMAND, ANSWER_OK, ANSWER_TIMEOUT, MAX_BURST,
-                      OP_READ, OP_WRITE, crc8)
+from hdl.params import HarmonicConfig
+from hdl.uart import (ANSWER_CHECKSUM, ANSWER_COMMAND, ANSWER_OK, ANSWER_TIMEOUT, HEADER_BYTES,
+                      MAX_BURST, OP_READ, OP_WRITE, crc8)
+from sim.hardware.codec import load_items, value_addresses
 
 __all__ = ["LinkError", "ANSWER_NAMES", "command_frame", "runs", "UartLink", "LinkStats",
-           "CocotbUartPort", "SerialPort"]
+           "CocotbUartPort", "SerialPort", "frame_bytes", "traffic"]
 
 ANSWER_NAMES = {ANSWER_OK: "ok", ANSWER_CHECKSUM: "checksum or framing error",
                 ANSWER_COMMAND: "unknown command or address",
@@ -249,3 +252,31 @@ class SerialPort:
 
     def close(self) -> None:
         self.serial.close()
+
+
+def frame_bytes(op: int, count: int) -> tuple[int, int]:
+    """Bytes of one command of ``count`` words and of its OK answer."""
+    data = 4 * count
+    if op == OP_WRITE:
+        return HEADER_BYTES + data + 1, 2
+    return HEADER_BYTES + 1, data + 2
+
+
+def traffic(config: HarmonicConfig, precision: int) -> dict:
+    """Line bytes and commands of loading a map (with its read-back check) and of reading
+    back every value at ``precision``, as :class:`UartLink` sends them for
+    :class:`~sim.hardware.host.HostSession`."""
+    out = {}
+    load = [a for a, _ in load_items(config, np.zeros(config.env_shape, bool),
+                                     np.zeros(config.env_shape, bool))]
+    reads = [a for _, _, addrs in value_addresses(config, precision) for a in addrs]
+    for name, op, addrs in (("load", OP_WRITE, load), ("verify", OP_READ, load),
+                            ("read_values", OP_READ, reads)):
+        sent = received = 0
+        chunks = runs(addrs)
+        for _, count in chunks:
+            s, r = frame_bytes(op, count)
+            sent, received = sent + s, received + r
+        out[name] = {"words": len(addrs), "commands": len(chunks), "bytes_sent": sent,
+                     "bytes_received": received}
+    return out
