@@ -196,8 +196,9 @@ def test_frame_bytes_match_the_frames(op, count):
 
 def test_traffic_of_a_small_design():
     t = traffic(CONFIG, CONFIG.pmax)
-    # Two map words (flag, Sat) per cluster and block, one command each; the values of a
-    # cluster and block (pmax words and the flag) in one read command.
-    assert t["load"]["commands"] == 2 * CONFIG.n_blocks * CONFIG.n_clusters
-    assert t["read_values"]["commands"] == CONFIG.n_blocks * CONFIG.n_clusters
+    # Two map words (flag, Sat) per cluster and block, one command each (flag first, so not
+    # consecutive); the values and flags of the two blocks of the one cluster are the 18
+    # consecutive words 0 .. 17: one read command.
+    assert t["load"]["commands"] == 2 * CONFIG.n_blocks * CONFIG.n_clusters == 4
+    assert t["read_values"]["commands"] == 1
     assert t["read_values"]["words"] == (CONFIG.pmax + 1) * CONFIG.n_blocks * CONFIG.n_clusters
