@@ -32,6 +32,7 @@ from hdl.board import BOARDS, BoardTop, clocks_per_bit, pll_dividers
 from hdl.emit import CLUSTER_MODULE, cluster_verilog
 from hdl.params import HarmonicConfig
 from hdl.uart import MAX_BURST
+from sim.hardware.host import HardwareError
 from sim.hardware.job import run_job
 from sim.hardware.uart import LinkError, SerialPort, UartLink, traffic
 
@@ -45,16 +46,20 @@ NEXTPNR_DEVICE = {"LFE5U-12F": "--12k", "LFE5U-25F": "--25k", "LFE5U-45F": "--45
                   "LFE5U-85F": "--85k"}
 
 
-def add_build_args(p) -> None:
-    """Flags of ``harmonic build``: the board, and what may override its configuration."""
-    p.add_argument("--board", required=True, help=f"one of {', '.join(BOARDS)}")
-    g = p.add_argument_group("overrides of the board's configuration")
+def _add_overrides(p) -> None:
+    g = p.add_argument_group("overrides of the board's configuration (build and run alike)")
     g.add_argument("--array", metavar="RxC", help="nodes of the array (default: the board's)")
     g.add_argument("--blocks", metavar="RxC")
     g.add_argument("--pmax", type=int, metavar="P")
     g.add_argument("--iters", type=int, metavar="I")
     g.add_argument("--clock", type=float, metavar="MHZ", help="design clock (a PLL makes it)")
     g.add_argument("--baud", type=int)
+
+
+def add_build_args(p) -> None:
+    """Flags of ``harmonic build``: the board, and what may override its configuration."""
+    p.add_argument("--board", required=True, help=f"one of {', '.join(BOARDS)}")
+    _add_overrides(p)
     p.add_argument("--seed", type=int, default=1, help="nextpnr placement seed")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("-q", "--quiet", action="store_true")
@@ -64,7 +69,7 @@ def add_run_args(p) -> None:
     """Flags of ``harmonic board run`` besides the map's and the configuration's."""
     p.add_argument("--board", default=next(iter(BOARDS)), help=f"one of {', '.join(BOARDS)}")
     p.add_argument("--port", required=True, metavar="DEV", help="serial port (/dev/ttyUSB0)")
-    p.add_argument("--baud", type=int)
+    _add_overrides(p)
     p.add_argument("--schedule", metavar="P1,P2,...", help="precision levels (default "
                    "arithmetic up to the board's pmax)")
     p.add_argument("--precision", type=int, metavar="P", help="a single precision level")
@@ -295,7 +300,7 @@ def cmd_board_run(args) -> int:
                                         dtype=object)
             result["flags"] = np.array(result["flags"], dtype=bool)
             return result
-        except LinkError as exc:
+        except (LinkError, HardwareError) as exc:
             raise UsageError(f"board on {args.port}: {exc}") from None
         finally:
             if port is not None:

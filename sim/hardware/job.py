@@ -1,6 +1,6 @@
 """The host's planning job, over any transport: what a simulation bench and a board both run.
 
-:func:`run_job` identifies the design, loads the map, starts, sends the events at their
+:func:`run_job` identifies the design (its ``ID`` and configuration words), loads the map, starts, sends the events at their
 clocks, waits for the end and reads back the counters, every value and the decisions asked
 for, through :class:`~sim.hardware.host.HostSession`. The caller holds the answers against
 the golden model (:func:`sim.hardware.runner.compare`); the transport (cocotb bus, cocotb
@@ -14,12 +14,19 @@ from hdl.params import HarmonicConfig
 from sim.hardware.codec import Status
 from sim.hardware.host import HardwareError, HostSession
 
-__all__ = ["run_job"]
+__all__ = ["run_job", "config_words"]
 
 #: Clocks between an event write and the read of its acceptance (the host bus's read latency
 #: plus margin), and the clocks the job counts for that exchange.
 EVENT_SETTLE = 2
 EVENT_STEP = 8
+
+
+def config_words(config: HarmonicConfig) -> list[int]:
+    """``CONFIG0`` and ``CONFIG1`` as the design of ``config`` reports them (``hdl/host.py``)."""
+    return [config.rows | config.cols << 8 | config.blocks[0] << 16 | config.blocks[1] << 24,
+            config.pmax | config.iters << 16 | config.cluster[0] << 24
+            | config.cluster[1] << 28]
 
 
 async def run_job(transport, config: HarmonicConfig, const, sat, *, events=(), decide=(),
@@ -49,6 +56,10 @@ async def run_job(transport, config: HarmonicConfig, const, sat, *, events=(), d
     """
     host = HostSession(transport, config)
     await host.identify()
+    words = await transport.read_many([REGISTERS["CONFIG0"], REGISTERS["CONFIG1"]])
+    if words != config_words(config):
+        raise HardwareError(f"the design reports CONFIG0/1 = {words[0]:#010x}/{words[1]:#010x}, "
+                            f"not those of {config.describe()}")
     await host.load_map(const, sat)
     await host.start()
     clock = 0
