@@ -14,11 +14,13 @@ Frames (bytes, multi-byte fields little-endian)::
   :data:`MAX_BURST`) 32-bit words at the consecutive bus addresses ``addr``, ``addr + 1``, ...
 - A write carries ``4 * count`` data bytes. They are buffered and put on the bus only after the
   frame's checksum has been checked, so a corrupted write changes nothing.
-- ``code`` is :data:`ANSWER_OK`, or an error (:data:`ANSWER_CHECKSUM`: checksum or stop bit
-  wrong, :data:`ANSWER_COMMAND`: unknown op or an address beyond the bus,
-  :data:`ANSWER_TIMEOUT`: the line went quiet
-  for ``timeout`` clocks in the middle of a frame, i.e. bytes were lost). Only an OK answer
-  to a read carries data (``4 * count`` bytes).
+- ``code`` is :data:`ANSWER_OK` or an error: :data:`ANSWER_CHECKSUM` (checksum or a stop bit
+  wrong), :data:`ANSWER_COMMAND` (unknown op, or an address beyond the bus),
+  :data:`ANSWER_TIMEOUT` (the line went quiet for ``timeout`` clocks in the middle of a
+  frame: bytes were lost). Only an OK answer to a read carries data (``4 * count`` bytes).
+- After a refused frame the bridge drops what still arrives until the line has been quiet
+  for ``timeout`` clocks, so the rest of a damaged frame is not taken for a new command.
+  It takes a command only after answering the previous one: the host must not send ahead.
 - ``crc`` is CRC-8 (polynomial x^8 + x^2 + x + 1, i.e. 0x07, initial value 0, no reflection)
   of every byte before it in the frame; :func:`crc8` is the reference.
 """
@@ -63,8 +65,9 @@ def crc8_step(crc, byte):
     bits = [crc[i] ^ byte[i] for i in range(8)]
     for _ in range(8):
         top = bits[7]
-        bits = [top] + bits[:7]  # shift left, the old MSB re-enters as bit 0 ...
-        bits[1] = bits[1] ^ top  # ... and the polynomial's x^1, x^2 terms
+        # Shift left; the bit shifted out is XORed in at the polynomial's terms x^0, x^1, x^2.
+        bits = [top] + bits[:7]
+        bits[1] = bits[1] ^ top
         bits[2] = bits[2] ^ top
     return Cat(*bits)
 
