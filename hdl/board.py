@@ -156,13 +156,14 @@ class BoardSpec:
         return round(self.timeout_ms * 1e3 * self.clock_mhz)
 
 
-#: Boards by ``--board`` name. The ULX3S's LFE5U-85F: the largest array whose LUT4s fit with
-#: room for placement, 2x2 blocks at the paper's pmax, at a clock nextpnr meets (docs/board.md).
+#: Boards by ``--board`` name. The ULX3S's LFE5U-85F: the array built and timed here, 2x2
+#: blocks at the paper's pmax, on the 25 MHz oscillator. The part's LUT4s leave room for about
+#: 36x54 (docs/board.md: estimated from two builds, not built yet: ``--array 36x54``).
 BOARDS = {
     "ulx3s-85f": BoardSpec(
         name="ulx3s-85f", platform=ULX3S_85F_Platform, part="LFE5U-85F", package="CABGA381",
         oscillator_mhz=25.0, clock_mhz=25.0, baud=1_000_000,
-        config=HarmonicConfig(array=(36, 54), cluster=(3, 6), blocks=(2, 2), pmax=255)),
+        config=HarmonicConfig(array=(12, 18), cluster=(3, 6), blocks=(2, 2), pmax=255)),
 }
 
 
