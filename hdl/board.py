@@ -22,6 +22,7 @@ from amaranth.lib.cdc import ResetSynchronizer
 from amaranth.lib.wiring import In, Out
 from amaranth_boards.ulx3s import ULX3S_85F_Platform
 
+from hdl.control import STATUS
 from hdl.params import HarmonicConfig
 from hdl.top import HarmonicTop
 from hdl.uart import UartBridge
@@ -258,7 +259,8 @@ class BoardTop(wiring.Component):
         m.d.comb += [linked.rx.eq(uart_rx.i), uart_tx.o.eq(linked.tx)]
         heartbeat = Signal(range(int(spec.clock_mhz * 1e6)))
         m.d.sync += heartbeat.eq(heartbeat + 1)
-        shown = [linked.status == 1, linked.status == 2, linked.status == 3, linked.rising,
+        shown = [linked.status == STATUS["running"], linked.status == STATUS["complete"],
+                 linked.status == STATUS["incomplete"], linked.rising,
                  linked.stuck_any, linked.activity, linked.fault, heartbeat[-1]]
         for i, value in enumerate(shown):
             m.submodules[f"led_{i}"] = led = io.Buffer("o", platform.request("led", i, dir="-"))
