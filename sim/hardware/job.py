@@ -1,10 +1,10 @@
 """The host's planning job, over any transport: what a simulation bench and a board both run.
 
-:func:`run_job` identifies the design (its ``ID`` and configuration words), loads the map, starts, sends the events at their
-clocks, waits for the end and reads back the counters, every value and the decisions asked
-for, through :class:`~sim.hardware.host.HostSession`. The caller holds the answers against
-the golden model (:func:`sim.hardware.runner.compare`); the transport (cocotb bus, cocotb
-UART, serial port) is the only difference between the places it runs.
+:func:`run_job` identifies the design (its ``ID`` and configuration words), loads the map,
+starts, sends the events at their clocks, waits for the end and reads back the counters, every
+value and the decisions asked for, through :class:`~sim.hardware.host.HostSession`. The caller
+holds the answers against the golden model (:func:`sim.hardware.runner.compare`); the transport
+(cocotb bus, cocotb UART, serial port) is the only difference between the places it runs.
 """
 
 from __future__ import annotations

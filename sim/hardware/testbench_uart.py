@@ -3,9 +3,10 @@
 The same job as :mod:`sim.hardware.testbench_top` (:func:`sim.hardware.job.run_job`), with the
 host's bus transactions carried by :class:`sim.hardware.uart.UartLink` over a UART model
 instead of driven on the bus ports. Job file and result file as there; the job key ``checks``
-(true, or ``"full"`` for the long bursts too) first runs :func:`bridge_checks`: every kind of host-bus operation round-trips, and
-damaged frames (a flipped bit, a lost byte, an unknown command) are refused, reported and
-not applied. The result then has ``checks``, and ``link`` (bytes and frames moved).
+(true, or ``"full"`` for the long bursts too) first runs :func:`bridge_checks`: every kind of
+host-bus operation round-trips, and damaged frames (a flipped bit, a lost byte, an unknown
+command) are refused, reported and not applied. The result then has ``checks``, and ``link``
+(bytes and frames moved).
 """
 
 from __future__ import annotations
