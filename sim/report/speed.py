@@ -235,11 +235,12 @@ def _tables(per_it, rec: dict, table: dict, checks, more) -> list[Table]:
               ["part", "cycles"], [[k, v] for k, v in table["parts"].items()]
               + [["total", table["cycles"]]], "cycle_model"),
         Table("The cycle model against the simulated hardware (the generated Verilog of the "
-              "whole design under cocotb + Icarus, driven through its host bus; "
+              "whole design under cocotb, driven through its host bus; "
               "`sim.hardware.runner`)",
-              ["map window", "configuration", "status", "final p", "model cycles",
+              ["map window", "configuration", "simulator", "status", "final p", "model cycles",
                "simulated cycles", "equal", "simulation (s)"],
-              [[c["map"], c["config"], c["status"], c["precision"], c["model_cycles"],
+              [[c["map"], c["config"], c.get("simulator", "-"), c["status"], c["precision"],
+                c["model_cycles"],
                 c["simulated_cycles"], c["equal"], c["seconds"]] for c in checks], "simulated"),
     ]
     if more:
