@@ -12,6 +12,7 @@ numpy, with Python loops only over blocks, iterations and digits.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
@@ -139,6 +140,7 @@ class Result:
     stuck: int
     values: np.ndarray  # digits at `precision`, environment shape
     events_applied: int = 0
+    events_held: int = 0  # events that waited in a held FIFO before being applied
 
     def ints(self) -> np.ndarray:
         return bignum.to_ints(self.values)
@@ -155,6 +157,14 @@ class GoldenModel:
         In acceptance order (non-decreasing ``cycle``).
     on_visit : callable, optional
         Called after every block visit with ``(model, block, iterations, changed)``.
+    on_boundary : callable, optional
+        Called with the model before the events are looked at at every block boundary (a
+        robot controller adds the events it sends by then, :meth:`add_event`).
+    on_pass : callable, optional
+        Called at the start of every iteration of a block visit with ``(model, block,
+        padded, cycle)``: the block's values with its border ring as that iteration reads
+        them, and the cycle counter in the pass's first cycle (the decision module reads
+        the robot's window from this pass).
     progress : callable, optional
         Called after every sweep with the model.
     max_sweeps : int, optional
@@ -163,6 +173,7 @@ class GoldenModel:
 
     def __init__(self, config: HarmonicConfig, problem: Problem, events: Iterable[Event] = (),
                  *, on_visit: Callable | None = None, progress: Callable | None = None,
+                 on_boundary: Callable | None = None, on_pass: Callable | None = None,
                  max_sweeps: int = 10_000_000):
         self.config = config
         self.const = problem.const.copy()
@@ -173,12 +184,15 @@ class GoldenModel:
                 raise ValueError(f"event {e.kind} at {e.x},{e.y} is outside the environment")
         self._next_event = 0
         self.on_visit = on_visit
+        self.on_boundary = on_boundary
+        self.on_pass = on_pass
         self.progress = progress
         self.max_sweeps = max_sweeps
         self.cycles = 0
         self.sweeps = 0
         self.block_iterations = 0
         self.events_applied = 0
+        self.events_held = 0
         self.level = 0
         self.precision = config.schedule[0]
         self.rising = True
@@ -222,11 +236,11 @@ class GoldenModel:
         bi, bj = divmod(block, c.blocks[1])
         return bi, bj, slice(bi * c.rows, (bi + 1) * c.rows), slice(bj * c.cols, (bj + 1) * c.cols)
 
-    def _visit(self, block: int) -> bool:
-        c, p = self.config, self.precision
+    def padded_block(self, block: int) -> np.ndarray:
+        """Digits of ``block``'s values inside the ring of its border storage, as stored:
+        what a pass over the block reads (corners 0)."""
+        c = self.config
         bi, bj, rs, cs = self._block_slices(block)
-        const, sat = self.const[rs, cs], self.sat[rs, cs]
-        cv = const_value(sat, p)
         L = self.values.shape[0]
         padded = np.zeros((L, c.rows + 2, c.cols + 2), dtype=np.uint64)
         padded[:, 0, 1:-1] = self.north[:, bi, bj]
@@ -234,8 +248,19 @@ class GoldenModel:
         padded[:, 1:-1, 0] = self.west[:, bi, bj]
         padded[:, 1:-1, -1] = self.east[:, bi, bj]
         padded[:, 1:-1, 1:-1] = self.values[:, rs, cs]
+        return padded
+
+    def _visit(self, block: int) -> bool:
+        c, p = self.config, self.precision
+        bi, bj, rs, cs = self._block_slices(block)
+        const, sat = self.const[rs, cs], self.sat[rs, cs]
+        cv = const_value(sat, p)
+        padded = self.padded_block(block)
         first_changed = False
         for it in range(c.iters):
+            if self.on_pass is not None:
+                self.on_pass(self, block, padded, self.cycles + c.BLOCK_ENTER_CYCLES
+                             + it * c.iteration_cycles(p))
             new = update(padded, const, cv, p)
             changed = bool((~bignum.equal(new, padded[:, 1:-1, 1:-1])).any())
             if it == 0:
@@ -300,6 +325,7 @@ class GoldenModel:
                 self._apply(e)
                 continue
             self.cycles += self.config.HOLD_CYCLES
+            self.events_held += 1
             if e.raising:
                 self.held_raise.append(e)
             else:
@@ -312,6 +338,8 @@ class GoldenModel:
             self.sweep_changed = False
             self._visit_stuck = 0
             for b in range(c.n_blocks):
+                if self.on_boundary is not None:
+                    self.on_boundary(self)
                 self._boundary()
                 if self._visit(b):
                     self.sweep_changed = True
@@ -359,18 +387,49 @@ class GoldenModel:
                 continue
             return "incomplete"
 
+    def add_event(self, e: Event) -> None:
+        """Queue an event the host sends while the model runs (a robot's discovery).
+
+        ``e.cycle`` is the counter value at which the design accepts it; it must not be
+        earlier than the events already looked at. Events with the same cycle keep the order
+        they were added in (the design's FIFO order).
+        """
+        if not (0 <= e.x < self.const.shape[1] and 0 <= e.y < self.const.shape[0]):
+            raise ValueError(f"event {e.kind} at {e.x},{e.y} is outside the environment")
+        cycles = [q.cycle for q in self.events]
+        self.events.insert(bisect.bisect_right(cycles, e.cycle, lo=self._next_event), e)
+
+    @property
+    def pending(self) -> int:
+        """Events queued and not yet looked at."""
+        return len(self.events) - self._next_event
+
+    def start(self) -> str:
+        """The start command: clear pass, then run until the run ends (complete or
+        incomplete); events due on the way are applied or held."""
+        self._clear()
+        self.cycles += self.config.LEVEL_CYCLES
+        return self._settle()
+
+    def resume(self) -> str:
+        """When the run has ended: the next queued event restarts it at the current
+        precision, rising or falling by the event's kind (the counters went on from where
+        they stopped); returns the new end status."""
+        e = self.events[self._next_event]
+        self._next_event += 1
+        self.rising = e.raising
+        self._apply(e)
+        return self._settle()
+
+    def result(self, status: str) -> Result:
+        """The counters and values now, with the end ``status``."""
+        return Result(status, self.precision, self.sweeps, self.block_iterations, self.cycles,
+                      self.stuck, self.values, self.events_applied, self.events_held)
+
     def run(self) -> Result:
         """Run to the end, then replay the events that arrive after it ended."""
-        c = self.config
-        self._clear()
-        self.cycles += c.LEVEL_CYCLES
-        status = self._settle()
-        while self._next_event < len(self.events):
+        status = self.start()
+        while self.pending:
             # Idle: the counters stop; the next event restarts the run at this precision.
-            e = self.events[self._next_event]
-            self._next_event += 1
-            self.rising = e.raising
-            self._apply(e)
-            status = self._settle()
-        return Result(status, self.precision, self.sweeps, self.block_iterations, self.cycles,
-                      self.stuck, self.values, self.events_applied)
+            status = self.resume()
+        return self.result(status)
