@@ -11,7 +11,8 @@ import sys
 from pathlib import Path
 
 from gen import generate, simulate
-from gen.options import (Staging, Progress, UsageError, add_config_args, add_map_args, choose,
+from gen.options import (Staging, Progress, UsageError, add_config_args, add_events_arg,
+                         add_map_args, choose,
                          config_from_args, describe_window, load_map_input, show_probe,
                          world_values)
 from hdl.params import MIN_PRECISION
@@ -55,7 +56,8 @@ def cmd_plan(args) -> int:
 
     try:
         result = plan(config, grid, runs, map_name=str(args.map), progress=progress,
-                      on_run=on_run, window=inp.window, auto=choice.as_dict())
+                      on_run=on_run, window=inp.window, auto=choice.as_dict(),
+                      events=inp.events)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     with staging as tmp:
@@ -120,6 +122,7 @@ def _parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="run the golden model on a map and draw trajectories")
     add_map_args(plan)
+    add_events_arg(plan)
     plan.add_argument("--spread", type=int, default=0, metavar="N",
                       help="add about N x N equally spread starts, on cells a goal reaches")
     add_config_args(plan)
@@ -145,6 +148,7 @@ def _parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run the generated design in cocotb on a map")
     add_map_args(sim, scenarios=False)
+    add_events_arg(sim)
     add_config_args(sim)
     sim.add_argument("--sim", default="icarus", help="icarus or verilator")
     sim.add_argument("--out", required=True, metavar="DIR")

@@ -13,19 +13,21 @@ import shutil
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
 from hdl.params import HarmonicConfig
 from sim.maps import (GridMap, MapError, Scenario, Window, load_map, parse_point,
                       parse_world_point, read_scen, scale_for_cell)
+from sim.golden import Event
 from sim.planning.autoconfig import AUTO, Choice, choose_config
+from sim.planning.events import EventFileError, read_events
 from sim.planning.planner import select_scenarios
 from sim.planning.precision import find_precision_for_runs
 
 __all__ = ["UsageError", "DEFAULTS", "add_config_args", "config_from_args", "choice_from_args",
-           "add_map_args", "MapInput", "load_map_input", "describe_window", "choose",
+           "add_map_args", "add_events_arg", "MapInput", "load_map_input", "describe_window", "choose",
            "show_probe", "world_values", "Staging", "Progress"]
 
 #: The default design (SPEC section 4), whose fields are the flags' defaults.
@@ -152,6 +154,14 @@ def add_map_args(p: argparse.ArgumentParser, *, scenarios: bool = True) -> None:
                    help="coarser cells of K x K of the map's cells (as --cell)")
 
 
+def add_events_arg(p: argparse.ArgumentParser) -> None:
+    """``--events FILE``: goal/obstacle changes at given cycles (:mod:`sim.planning.events`)."""
+    p.add_argument("--events", metavar="FILE",
+                   help="CSV cycle,kind,x,y of goal/obstacle changes (kind set_goal, "
+                        "clear_goal, set_obstacle, clear_obstacle; x, y map cells), applied "
+                        "when the cycle counter reaches cycle")
+
+
 #: Flags whose value may start with a minus sign.
 WORLD_FLAGS = ("--goal-world", "--start-world")
 
@@ -179,7 +189,8 @@ class MapInput:
     """A map with the goals, starts and scenarios given for it, checked, in ``grid``'s cells.
 
     ``grid`` is ``window.grid``: the map resampled and cropped as the flags say. ``goals`` are
-    the given ones, else the map's own; ``map_starts`` the map's own starts.
+    the given ones, else the map's own; ``map_starts`` the map's own starts; ``events`` the
+    ``--events`` file's, in grid cells.
     """
 
     grid: GridMap
@@ -188,6 +199,7 @@ class MapInput:
     scenarios: list[Scenario]
     window: Window
     map_starts: list[tuple[int, int]]
+    events: list[Event] = field(default_factory=list)
 
     @property
     def all_goals(self) -> list[tuple[int, int]]:
@@ -227,6 +239,7 @@ def load_map_input(args) -> MapInput:
     if args.limit is not None and args.limit < 1:
         raise UsageError(f"--limit {args.limit}: must be at least 1")
     window = Window.of(source, _scale(args, source))
+    events = _events(args, source, window)
     try:
         placed = {what: [window.place(c, what) for c in given[what]]
                   + [window.place_world(w, what) for w in world[what]]
@@ -242,10 +255,30 @@ def load_map_input(args) -> MapInput:
         raise UsageError(str(exc)) from None
     if not args.no_crop:
         window = window.cropped(goals + [s.goal for s in scen],
-                                keep=starts + map_starts + [s.start for s in scen])
+                                keep=starts + map_starts + [s.start for s in scen]
+                                + [(e.x, e.y) for e in events])
     return MapInput(window.grid, [window.to_grid(g) for g in goals],
                     [window.to_grid(s) for s in starts], [window.scenario_to_grid(s) for s in scen],
-                    window, [window.to_grid(s) for s in map_starts])
+                    window, [window.to_grid(s) for s in map_starts],
+                    [replace(e, x=e.x - window.offset[0], y=e.y - window.offset[1])
+                     for e in events])
+
+
+def _events(args, source: GridMap, window: Window) -> list[Event]:
+    """The ``--events`` file's events in the map's cells (checked), or none."""
+    path = getattr(args, "events", None)
+    if path is None:
+        return []
+    try:
+        events = read_events(path, source.free.shape)
+    except EventFileError as exc:
+        raise UsageError(str(exc)) from None
+    if window.scale > 1 and events:
+        # An event names one of the map's cells; a coarse cell holds several of them.
+        raise UsageError(f"--events {path}: events are in the map's cells and cannot be "
+                         f"used with --scale/--cell (a coarse cell is {window.scale}x"
+                         f"{window.scale} of them)")
+    return events
 
 
 def describe_window(window: Window) -> str | None:

@@ -21,8 +21,8 @@ from sim.golden import bignum
 from sim.hardware.runner import (SIMULATORS, SimulationError, compare, compare_decisions,
                                  golden_replay, run_hardware)
 from sim.planning.outputs import write_outputs
-from sim.planning.planner import (GoalRun, PlanResult, optimal_lengths, path_records,
-                                  trace_paths)
+from sim.planning.planner import (GoalRun, PlanResult, final_problem, optimal_lengths,
+                                  path_records, trace_paths)
 
 __all__ = ["cmd_simulate", "HARDWARE_DECISION_CELLS"]
 
@@ -59,6 +59,7 @@ def cmd_simulate(args) -> int:
         raise UsageError(str(exc)) from None
     rows, cols = grid.free.shape
     free_cells = [(int(x), int(y)) for y, x in zip(*np.nonzero(~problem.const[:rows, :cols]))]
+    free_cells = list(dict.fromkeys(free_cells + [(e.x, e.y) for e in inp.events]))
     # Small maps: read the hardware's decision at every free node, and drive the robots
     # with them; large maps: only at the starts (the robots then use the golden decision
     # function on the hardware's values, which the decision check holds equal).
@@ -67,7 +68,8 @@ def cmd_simulate(args) -> int:
     t0 = time.perf_counter()
     try:
         hw = run_hardware(config, problem.const, problem.sat, decide=decide_cells, sim=args.sim,
-                          quiet=args.quiet)
+                          quiet=args.quiet,
+                          events=[(e.cycle, e.kind, e.x, e.y) for e in inp.events])
     except SimulationError as exc:
         raise UsageError(str(exc)) from None
     seconds = time.perf_counter() - t0
@@ -75,13 +77,14 @@ def cmd_simulate(args) -> int:
     model, ref = golden_replay(config, problem, hw["events"])
     golden_seconds = time.perf_counter() - t0
     diffs = compare(config, model, ref, hw)
+    problem = final_problem(problem, model)  # after the events
     diffs += compare_decisions(hw["values"][:rows, :cols], hw["decisions"])
     table = {(d["x"], d["y"]): _HwDecision(bool(d["valid"]), d["dx"], d["dy"])
              for d in hw["decisions"]}
     ints = hw["values"][:rows, :cols]
     decider = (lambda x, y: table[(x, y)]) if all_cells else None
     paths = trace_paths(ints, problem, starts, decider=decider)
-    optimum = optimal_lengths(problem, GoalRun(goals, starts))
+    optimum = optimal_lengths(problem, GoalRun(problem.goals, starts))
     precision = hw["precision"]
     stuck = int(golden.stuck_mask(bignum.from_ints(hw["values"], precision), problem.const,
                                   precision).sum())
@@ -91,9 +94,11 @@ def cmd_simulate(args) -> int:
         cycles=hw["cycles"], stuck=stuck, values=bignum.from_ints(ints, precision),
         records=path_records(paths, hw["status"], optimum, inp.window),
         drawn=[rp for _, rp in paths], golden_seconds=golden_seconds, window=inp.window,
-        auto=choice.as_dict(),
+        auto=choice.as_dict(), events_applied=hw["events_applied"],
+        events_held=ref.events_held,
         extra={
             "simulator": args.sim, "match": not diffs, "differences": diffs,
+            "events_accepted": hw["events"],
             "golden_cycles": ref.cycles, "simulated_clocks": hw["sim_clocks"],
             "simulation_seconds": round(seconds, 2),
             "cycles_per_second": round(hw["sim_clocks"] / max(hw["sim_seconds"], 1e-9)),

@@ -21,7 +21,7 @@ from sim.maps import GridMap, Scenario, Window
 from sim.planning.trajectory import Path, discrete_path, octile_distance, robot_path
 
 __all__ = ["GoalRun", "PlanResult", "plan", "goal_runs", "spread_starts", "select_scenarios",
-           "trace_paths", "path_records", "optimal_lengths"]
+           "trace_paths", "path_records", "optimal_lengths", "final_problem"]
 
 
 def spread_starts(free: np.ndarray, n: int,
@@ -163,6 +163,18 @@ def optimal_lengths(problem: golden.Problem, run: GoalRun) -> dict[int, float]:
     return optimum
 
 
+def final_problem(problem: golden.Problem, model: golden.GoldenModel) -> golden.Problem:
+    """``problem`` with the constants and goals the model's run ended with (after its
+    events; the same problem when there were none)."""
+    rows, cols = problem.map_shape
+    if np.array_equal(model.const, problem.const) and np.array_equal(model.sat, problem.sat):
+        return problem
+    goal = model.const & model.sat
+    goals = [(int(x), int(y)) for y, x in zip(*np.nonzero(goal[:rows, :cols]))]
+    return golden.Problem(model.const.copy(), model.sat.copy(), problem.map_shape,
+                          problem.unreachable & model.const[:rows, :cols], goals)
+
+
 @dataclass
 class PlanResult:
     """What ``plan`` and ``simulate`` write (``summary.json``, ``potential.npz``, picture).
@@ -198,6 +210,8 @@ class PlanResult:
     auto : dict, optional
         How the configuration was chosen (:meth:`sim.planning.autoconfig.Choice.as_dict`),
         recorded as ``config["auto"]``.
+    events_applied, events_held : int
+        Goal/obstacle events applied and held (``--events``), summed over the runs.
     """
 
     map: str
@@ -218,6 +232,8 @@ class PlanResult:
     extra: dict = field(default_factory=dict)
     window: Window | None = None
     auto: dict | None = None
+    events_applied: int = 0
+    events_held: int = 0
 
     @property
     def reached(self) -> int:
@@ -255,6 +271,8 @@ class PlanResult:
             "reached": self.reached,
             "robot_reached": sum(r["robot"]["reached"] for r in self.records),
             "path_length_ratio": round(float(np.mean(ratios)), 4) if ratios else None,
+            "events_applied": self.events_applied,
+            "events_held": self.events_held,
             "config": config,
         }
         if frame.grid.has_world:
@@ -267,7 +285,8 @@ class PlanResult:
 def plan(config: HarmonicConfig, grid: GridMap, runs: Sequence[GoalRun], *, map_name: str,
          progress: Callable | None = None,
          on_run: Callable[[GoalRun, golden.Result, float], None] | None = None,
-         window: Window | None = None, auto: dict | None = None) -> PlanResult:
+         window: Window | None = None, auto: dict | None = None,
+         events: Sequence[golden.Event] = ()) -> PlanResult:
     """Run the golden model for every goal set and climb its potential from the starts.
 
     Parameters
@@ -282,6 +301,9 @@ def plan(config: HarmonicConfig, grid: GridMap, runs: Sequence[GoalRun], *, map_
         Called after each run with the run, its result and its wall time.
     window, auto : optional
         Kept in the result (:class:`PlanResult`).
+    events : sequence of golden.Event, optional
+        Goal/obstacle changes in ``grid``'s cells, replayed in every run; the potential the
+        paths climb is the one the run ends with.
 
     Raises
     ------
@@ -293,14 +315,17 @@ def plan(config: HarmonicConfig, grid: GridMap, runs: Sequence[GoalRun], *, map_
     rows, cols = grid.free.shape
     first = None
     records: list = []
-    totals = {"sweeps": 0, "block_iterations": 0, "cycles": 0}
+    totals = {"sweeps": 0, "block_iterations": 0, "cycles": 0, "events_applied": 0,
+              "events_held": 0}
     seconds = 0.0
     statuses = set()
     for run in runs:
         problem = golden.prepare(grid.free, run.goals, config)
         t0 = time.perf_counter()
-        result = golden.GoldenModel(config, problem, progress=progress).run()
+        model = golden.GoldenModel(config, problem, events, progress=progress)
+        result = model.run()
         dt = time.perf_counter() - t0
+        problem = final_problem(problem, model)
         seconds += dt
         for k in totals:
             totals[k] += getattr(result, k)
