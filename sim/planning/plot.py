@@ -15,7 +15,7 @@ __all__ = ["plot_potential"]
 
 def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarray, paths,
                    out: str | FsPath, *, title: str = "", precision: int | None = None,
-                   offset: tuple[int, int] = (0, 0)) -> None:
+                   offset: tuple[int, int] = (0, 0), marks=()) -> None:
     """Write a PNG of the potential in log scale with trajectories on top.
 
     Parameters
@@ -28,6 +28,8 @@ def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarr
     offset : (int, int)
         Map cell of the arrays' cell ``(0, 0)``: the axes show the map's cells, so a cropped
         potential is drawn where it lies in the map.
+    marks : iterable of (label, colour, cells)
+        Cells ``(x, y)`` of the arrays to mark with a square (e.g. obstacles a robot found).
     """
     rows, cols = obstacle.shape
     ox, oy = offset
@@ -51,6 +53,11 @@ def plot_potential(log2_values: np.ndarray, obstacle: np.ndarray, goal: np.ndarr
         ax.plot(pts[0, 0] + ox, pts[0, 1] + oy, "o", color=colour, ms=3)
     ax.plot(gx + 0.5 + ox, gy + 0.5 + oy, "*", color="#ffd700", ms=12, mec="black", mew=0.6,
             ls="none", label="goal")
+    for label, colour, cells in marks:
+        cells = np.asarray(list(cells), dtype=float).reshape(-1, 2)
+        if len(cells):
+            ax.plot(cells[:, 0] + 0.5 + ox, cells[:, 1] + 0.5 + oy, "s", color=colour,
+                    ms=4, mec="black", mew=0.4, ls="none", label=label)
     ax.set_xlim(ox, ox + cols)
     ax.set_ylim(oy + rows, oy)
     ax.set_xlabel("x (column)")
