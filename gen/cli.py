@@ -1,4 +1,5 @@
-"""The ``harmonic`` command line: ``plan``, ``precision``, ``generate``, ``simulate``, ``report``.
+"""The ``harmonic`` command line: ``plan``, ``precision``, ``generate``, ``simulate``, ``run``,
+``report``.
 
 Bad input gets one line on stderr and exit status 2, and nothing is written to ``--out``.
 """
@@ -10,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-from gen import generate, simulate
+from gen import generate, run, simulate
 from gen.options import (Staging, Progress, UsageError, add_config_args, add_events_arg,
                          add_map_args, choose,
                          config_from_args, describe_window, load_map_input, show_probe,
@@ -154,6 +155,8 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", required=True, metavar="DIR")
     sim.add_argument("-q", "--quiet", action="store_true")
     sim.set_defaults(func=cmd_simulate)
+
+    run.add_run_parser(sub)
 
     rep = sub.add_parser("report", help="rerun the paper's experiments into DIR/report.md")
     rep.add_argument("--out", required=True, metavar="DIR")

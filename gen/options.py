@@ -17,9 +17,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from hdl.params import HarmonicConfig
 from sim.maps import (GridMap, MapError, Scenario, Window, load_map, parse_point,
-                      parse_world_point, read_scen, scale_for_cell)
+                      parse_world_point, reachable, read_scen, scale_for_cell)
 from sim.golden import Event
 from sim.planning.autoconfig import AUTO, Choice, choose_config
 from sim.planning.events import EventFileError, read_events
@@ -225,8 +227,12 @@ def _scale(args, source: GridMap) -> int:
     return 1
 
 
-def load_map_input(args) -> MapInput:
-    """Read ``args.map``, resample and crop it, and place every goal, start and scenario."""
+def load_map_input(args, also_free: Callable[[Window], np.ndarray] | None = None) -> MapInput:
+    """Read ``args.map``, resample and crop it, and place every goal, start and scenario.
+
+    ``also_free(window)`` gives frame-sized cells to treat as free when cropping (the true
+    world of ``harmonic run``): the crop then keeps all the space the goals reach in either.
+    """
     try:
         source = load_map(args.map)
         given = {"goal": [parse_point(g) for g in args.goal or []],
@@ -253,10 +259,12 @@ def load_map_input(args) -> MapInput:
                 for s in select_scenarios(scen, args.limit)]
     except MapError as exc:
         raise UsageError(str(exc)) from None
+    keep = starts + map_starts + [s.start for s in scen] + [(e.x, e.y) for e in events]
+    if also_free is not None and goals:
+        ys, xs = np.nonzero(reachable(window.frame.free | also_free(window), goals))
+        keep += [(int(x), int(y)) for x, y in zip(xs, ys)]
     if not args.no_crop:
-        window = window.cropped(goals + [s.goal for s in scen],
-                                keep=starts + map_starts + [s.start for s in scen]
-                                + [(e.x, e.y) for e in events])
+        window = window.cropped(goals + [s.goal for s in scen], keep=keep)
     return MapInput(window.grid, [window.to_grid(g) for g in goals],
                     [window.to_grid(s) for s in starts], [window.scenario_to_grid(s) for s in scen],
                     window, [window.to_grid(s) for s in map_starts],

@@ -40,9 +40,10 @@ from hdl.top import WINDOW_LATENCY
 from sim import golden
 from sim.golden import bignum
 from sim.golden.decision import decide, position
+from sim.planning.trajectory import octile_distance
 
 __all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "tick_period",
-           "Sample", "SeenEvent", "Frame", "RobotRun", "RobotLoop"]
+           "Sample", "SeenEvent", "Frame", "RobotRun", "RobotLoop", "run_summary"]
 
 #: Cells the robot moves per tick (the tick period follows from the speed).
 STEP = 0.25
@@ -443,3 +444,50 @@ class RobotLoop:
         for kind, x, y in sensed:
             self._send(time, stopped, kind, x, y, "sensor")
         return True
+
+
+def run_summary(run: RobotRun, *, map_name: str, world_name: str | None, window,
+                config: HarmonicConfig, start, world_free: np.ndarray, speed: float,
+                sensor: float, auto: dict | None = None) -> dict:
+    """``summary.json`` of ``harmonic run``: the end, the drive, the array, the events.
+
+    Cells are the frame's (the map's, or the coarse grid's); ``path_length_ratio`` is the
+    driven length over the shortest 8-connected path (MovingAI rules) from the start to the
+    goals of the end in the true world (``None`` when the world does not connect them).
+    """
+    rows, cols = window.grid.free.shape
+    ox, oy = window.offset
+    goal = run.const[:rows, :cols] & run.sat[:rows, :cols]
+    goals = [(int(x), int(y)) for y, x in zip(*np.nonzero(goal))]
+    optimum = None
+    if goals:
+        dist = octile_distance(world_free | goal, goals)[start[1], start[0]]
+        optimum = round(float(dist), 4) if np.isfinite(dist) else None
+    length = run.length
+    res = window.grid.resolution if window.grid.has_world else None
+    cfg = config.as_dict()
+    cfg["auto"] = auto
+    r = run.result
+    return {
+        "map": map_name, "world": world_name, "frame": window.as_dict(),
+        "reached": run.reached, "reason": run.reason,
+        "cycles": run.time, f"seconds_at_{CLOCK_MHZ}MHz": run.seconds,
+        "start": [start[0] + ox, start[1] + oy],
+        "goal": [run.goal[0] + ox, run.goal[1] + oy] if run.goal else None,
+        "goals": [[x + ox, y + oy] for x, y in goals],
+        "path_length": round(length, 4),
+        "path_length_m": round(length * res, 4) if res else None,
+        "optimal_length": optimum,
+        "path_length_ratio": round(length / optimum, 4) if run.reached and optimum else None,
+        "moves": len(run.samples) - 1,
+        "speed_cells_per_1000_cycles": speed, "sensor_cells": sensor,
+        "tick_cycles": run.period,
+        "events_seen": len(run.events),
+        "events": [e.as_dict((ox, oy)) for e in run.events],
+        "events_applied": r.events_applied, "events_held": r.events_held,
+        "status": r.status, "precision": r.precision, "stuck": r.stuck,
+        "hardware_cycles": r.cycles, "sweeps": r.sweeps,
+        "block_iterations": r.block_iterations,
+        "first_convergence_cycles": run.first_convergence,
+        "config": cfg,
+    }

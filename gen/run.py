@@ -1,0 +1,123 @@
+"""``harmonic run``: the robot in the loop, driven by the decisions while the potential converges.
+
+The array starts from the map given; the robot starts at ``--start`` at once and is steered by
+the decision module (:mod:`sim.planning.robot` says how, and when it acts); ``--world`` is the
+true environment, whose differences from the map the robot's sensor finds within ``--sensor``
+cells and sends as events. ``--sim golden`` runs the loop on the golden model. Outputs:
+``summary.json``, ``trajectory.csv``, ``run.png`` and ``run.gif``
+(:func:`sim.planning.outputs.write_run_outputs`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from gen.options import (Staging, UsageError, add_config_args, add_events_arg, add_map_args,
+                         choose, load_map_input)
+from hdl.params import CLOCK_MHZ
+from sim import golden
+from sim.maps import MapError, coarsen, load_map
+from sim.planning.outputs import write_run_outputs
+from sim.planning.robot import DEFAULT_SENSOR, DEFAULT_SPEED, RobotLoop, run_summary
+
+__all__ = ["add_run_parser", "cmd_run", "SIMS"]
+
+#: What ``--sim`` takes; only the golden model runs the loop so far.
+SIMS = ("golden", "icarus", "verilator")
+
+
+def add_run_parser(sub) -> argparse.ArgumentParser:
+    """The ``run`` sub-command's flags."""
+    p = sub.add_parser("run", help="drive a robot with the decisions while the potential "
+                                   "converges")
+    add_map_args(p, scenarios=False)
+    add_events_arg(p)
+    p.add_argument("--world", metavar="TRUE_MAP",
+                   help="the real environment (same size as MAP); differences are found by "
+                        "the robot's sensor (default: MAP itself)")
+    p.add_argument("--sensor", type=float, default=DEFAULT_SENSOR, metavar="R",
+                   help=f"sensor range in cells (default {DEFAULT_SENSOR:g})")
+    p.add_argument("--speed", type=float, default=DEFAULT_SPEED, metavar="V",
+                   help=f"cells per 1000 clock cycles (default {DEFAULT_SPEED:.3g}: 0.5 m/s on "
+                        "5 cm cells at 150 MHz)")
+    p.add_argument("--max-cycles", type=int, default=None, metavar="N",
+                   help="stop the robot's clock here (default: 16 ticks per cell of the map)")
+    p.add_argument("--sim", default="golden", help="golden (icarus, verilator: not yet)")
+    add_config_args(p)
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_run)
+    return p
+
+
+def _world(args):
+    """The true world's map (``None`` without ``--world``)."""
+    if args.world is None:
+        return None
+    try:
+        return load_map(args.world)
+    except MapError as exc:
+        raise UsageError(f"--world: {exc}") from None
+
+
+def cmd_run(args) -> int:
+    """The command: check the input, run the loop, write."""
+    if args.sim not in SIMS:
+        raise UsageError(f"--sim {args.sim!r}: unknown; choose {', '.join(SIMS)}")
+    if args.sim != "golden":
+        raise UsageError(f"--sim {args.sim}: the hardware replay of the robot loop is not "
+                         "built yet; use --sim golden")
+    if not args.speed > 0:
+        raise UsageError(f"--speed {args.speed:g}: must be positive (cells per 1000 cycles)")
+    if not args.sensor >= 0:
+        raise UsageError(f"--sensor {args.sensor:g}: must not be negative")
+    if args.max_cycles is not None and args.max_cycles < 1:
+        raise UsageError(f"--max-cycles {args.max_cycles}: must be positive")
+    world = _world(args)
+    coarse = {}
+
+    def world_frame(window):
+        """The world resampled as the map is (checked to be of the map's size)."""
+        src = window.source
+        if world.free.shape != src.free.shape:
+            raise UsageError(f"--world {args.world}: {world.cols}x{world.rows} cells, but the "
+                             f"map is {src.cols}x{src.rows} (they must be the same size)")
+        coarse["frame"] = coarsen(world, window.scale).free
+        return coarse["frame"]
+
+    inp = load_map_input(args, world_frame if world is not None else None)
+    if not inp.goals:
+        raise UsageError("no goal: give --goal X,Y (or G cells in the map)")
+    starts = inp.starts or inp.map_starts
+    if len(starts) != 1:
+        raise UsageError(f"give one start (--start X,Y), not {len(starts)}")
+    start = starts[0]
+    staging = Staging(Path(args.out))
+    choice = choose(args, inp, [inp.goals], f"harmonic run {inp.grid.name} on {args.sim}",
+                    quiet=args.quiet)
+    config = choice.config
+    try:
+        problem = golden.prepare(inp.grid.free, inp.goals, config)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    rows, cols = inp.grid.free.shape
+    ox, oy = inp.window.offset
+    world_free = inp.grid.free if world is None else \
+        coarse["frame"][oy:oy + rows, ox:ox + cols]
+    loop = RobotLoop(config, problem, start, world=world_free, speed=args.speed,
+                     sensor=args.sensor, events=inp.events, max_cycles=args.max_cycles)
+    run = loop.run()
+    summary = run_summary(run, map_name=str(args.map), world_name=args.world,
+                          window=inp.window, config=config, start=start,
+                          world_free=np.asarray(world_free, dtype=bool), speed=args.speed,
+                          sensor=args.sensor, auto=choice.as_dict())
+    with staging as tmp:
+        write_run_outputs(summary, run, inp.window, tmp)
+    print(f"{'reached' if run.reached else 'not reached'}: {run.reason}; {run.time} cycles "
+          f"({run.seconds:.3g} s at {CLOCK_MHZ} MHz), {len(run.events)} events, path "
+          f"{run.length:.2f} cells; wrote {args.out}", file=sys.stderr)
+    return 0
