@@ -43,7 +43,8 @@ from sim.golden.decision import decide, position
 from sim.planning.trajectory import octile_distance
 
 __all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "tick_period",
-           "Sample", "SeenEvent", "Frame", "RobotRun", "RobotLoop", "run_summary"]
+           "Sample", "SeenEvent", "Frame", "RobotRun", "RobotLoop", "run_summary",
+           "hide_obstacles"]
 
 #: Cells the robot moves per tick (the tick period follows from the speed).
 STEP = 0.25
@@ -491,3 +492,21 @@ def run_summary(run: RobotRun, *, map_name: str, world_name: str | None, window,
         "first_convergence_cycles": run.first_convergence,
         "config": cfg,
     }
+
+
+def hide_obstacles(world_free: np.ndarray, k: int, rng: np.random.Generator,
+                   keep=()) -> np.ndarray:
+    """The robot's map: the true world with ``k`` random obstacle cells that touch free space
+    shown as free (the obstacles the robot does not know about); ``keep`` cells stay free."""
+    free = np.asarray(world_free, dtype=bool)
+    near = np.zeros_like(free)
+    near[1:] |= free[:-1]
+    near[:-1] |= free[1:]
+    near[:, 1:] |= free[:, :-1]
+    near[:, :-1] |= free[:, 1:]
+    ys, xs = np.nonzero(~free & near)
+    out = free.copy()
+    if len(xs):
+        for i in rng.choice(len(xs), size=min(k, len(xs)), replace=False):
+            out[ys[i], xs[i]] = True
+    return out

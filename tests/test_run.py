@@ -1,0 +1,156 @@
+"""The robot in the loop (issue 13): ``sim.planning.robot`` and ``harmonic run``."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from hdl.params import HarmonicConfig
+from sim import golden
+from sim.maps import load_map, reachable
+from sim.planning.events import write_events
+from sim.planning.robot import RobotLoop, hide_obstacles, tick_period
+from sim.planning.trajectory import octile_distance
+
+MAPS = "examples/maps"
+SMALL = HarmonicConfig(array=(12, 18), cluster=(3, 6), blocks=(3, 2), pmax=64)
+
+
+def harmonic(*args):
+    return subprocess.run([sys.executable, "-m", "gen.cli", *map(str, args)],
+                          capture_output=True, text=True)
+
+
+def _loop(world, known, goal, start, config=SMALL, **kw):
+    problem = golden.prepare(known, [goal], config)
+    return RobotLoop(config, problem, start, world=world, **kw).run()
+
+
+def _far_pair(free, rng):
+    ys, xs = np.nonzero(free)
+    i, j = rng.choice(len(xs), size=2, replace=False)
+    return (int(xs[i]), int(ys[i])), (int(xs[j]), int(ys[j]))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_hidden_obstacles_reached_when_the_world_connects(seed):
+    world = load_map(f"{MAPS}/movingai/lak105d.map").free
+    rng = np.random.default_rng(seed)
+    goal, start = _far_pair(world & reachable(world, [(24, 8)]), rng)
+    known = hide_obstacles(world, 12, rng)
+    r = _loop(world, known, goal, start, speed=float(rng.choice([0.05, 5.0])))
+    connected = np.isfinite(octile_distance(world, [goal])[start[1], start[0]])
+    assert connected
+    if r.result.status == "complete":
+        assert r.reached, r.reason
+        assert r.goal == goal
+    # Every cell the robot stood on is free in the world.
+    for s in r.samples:
+        assert world[int(s.y), int(s.x)]
+
+
+def test_hidden_obstacle_becomes_an_event_when_seen():
+    free = load_map(f"{MAPS}/two-rooms.txt").free
+    world = free.copy()
+    world[2, 9] = False                      # a pillar the map does not have
+    r = _loop(world, free, (13, 4), (1, 1), config=HarmonicConfig(
+        array=(6, 6), cluster=(3, 6), blocks=(2, 3), pmax=64), speed=0.01)
+    assert r.reached
+    assert [(e.kind, e.x, e.y, e.source) for e in r.events] == [
+        ("set_obstacle", 9, 2, "sensor")]
+    assert r.result.events_applied == 1
+    assert r.const[2, 9] and not r.sat[2, 9]
+
+
+def test_idle_time_is_jumped_over_at_a_realistic_speed():
+    free = load_map(f"{MAPS}/two-rooms.txt").free
+    cfg = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(2, 3), pmax=64)
+    r = _loop(free, free, (13, 4), (1, 1), config=cfg)       # default speed
+    assert r.reached
+    period = tick_period(10.0 / 150e6 * 1000)
+    assert r.period == period == 3_750_000
+    # The array converged long before the first move; the drive is whole ticks after it.
+    assert r.first_convergence < period
+    assert all(s.cycle % period == 0 for s in r.samples)
+    assert r.result.cycles == r.first_convergence
+
+
+def test_robot_moves_while_the_array_still_computes():
+    free = load_map(f"{MAPS}/two-rooms.txt").free
+    cfg = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(2, 3), pmax=64)
+    r = _loop(free, free, (13, 4), (1, 1), config=cfg, speed=20.0)
+    assert r.reached
+    moving = [s for s in r.samples[1:] if s.cycle < r.first_convergence]
+    assert moving, "no move before the array first stopped"
+
+
+def test_goal_moved_during_the_run_is_reached(tmp_path):
+    events = tmp_path / "events.csv"
+    write_events(events, [golden.Event(3000, "clear_goal", 13, 4),
+                          golden.Event(3000, "set_goal", 8, 1)])
+    out = tmp_path / "out"
+    r = harmonic("run", f"{MAPS}/two-rooms.txt", "--goal", "13,4", "--start", "1,5",
+                 "--array", "6x6", "--pmax", "64", "--speed", "2", "--events", events,
+                 "--out", out, "-q")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["reached"] and s["goal"] == [8, 1]
+    assert [e["kind"] for e in s["events"]] == ["clear_goal", "set_goal"]
+    assert s["events_applied"] == 2
+
+
+def test_boxed_in_robot_stops_with_a_reason(tmp_path):
+    text = (tmp_path / "map.txt")
+    text.write_text("##########\n#........#\n#........#\n#.......G#\n##########\n")
+    world = tmp_path / "world.txt"
+    world.write_text("##########\n#..#.....#\n#..#.....#\n####....G#\n##########\n")
+    out = tmp_path / "out"
+    r = harmonic("run", text, "--start", "1,1", "--world", world, "--array", "6x6",
+                 "--pmax", "32", "--speed", "1", "--out", out, "-q")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert not s["reached"]
+    assert s["reason"].startswith("cannot move")
+    assert s["optimal_length"] is None
+    assert {e["kind"] for e in s["events"]} == {"set_obstacle"}
+
+
+def test_run_outputs(tmp_path):
+    out = tmp_path / "out"
+    r = harmonic("run", f"{MAPS}/two-rooms.txt", "--goal", "13,4", "--start", "1,1",
+                 "--array", "6x6", "--pmax", "64", "--speed", "5", "--out", out, "-q")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("reached", "cycles", "seconds_at_150MHz", "path_length", "path_length_ratio",
+                "events_seen", "precision", "hardware_cycles", "first_convergence_cycles"):
+        assert key in s
+    assert s["reached"] and 0.8 < s["path_length_ratio"] < 1.3
+    with open(out / "trajectory.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["cycle", "x", "y", "direction"]
+    assert rows[1] == ["0", "1.5", "1.5", "none"]
+    cycles = [int(r[0]) for r in rows[1:]]
+    assert cycles == sorted(cycles) and cycles[-1] <= s["cycles"]
+    assert int(float(rows[-1][1])) == 13 and int(float(rows[-1][2])) == 4
+    assert Image.open(out / "run.png").format == "PNG"
+    gif = Image.open(out / "run.gif")
+    assert gif.format == "GIF" and gif.n_frames > 1
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--start", "0,0"], "start 0,0 is"),
+    (["--start", "1,1", "--world", f"{MAPS}/room-3x3.txt"], "must be the same size"),
+    (["--start", "1,1", "--speed", "0"], "--speed 0: must be positive"),
+    (["--start", "1,1", "--sim", "modelsim"], "--sim 'modelsim': unknown"),
+])
+def test_bad_input_one_line_exit_2(tmp_path, args, message):
+    out = tmp_path / "out"
+    r = harmonic("run", f"{MAPS}/two-rooms.txt", "--goal", "13,4", *args, "--array", "6x6",
+                 "--pmax", "64", "--out", out)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and message in r.stderr, r.stderr
+    assert not out.exists()
