@@ -22,7 +22,8 @@ from hdl.params import CLOCK_MHZ
 from sim import golden
 from sim.maps import MapError, coarsen, load_map
 from sim.planning.outputs import write_run_outputs
-from sim.planning.robot import DEFAULT_SENSOR, DEFAULT_SPEED, RobotLoop, run_summary
+from sim.planning.robot import (DEFAULT_SENSOR, DEFAULT_SPEED, RobotLoop, run_scenarios,
+                                run_summary)
 
 __all__ = ["add_run_parser", "cmd_run", "SIMS"]
 
@@ -34,8 +35,12 @@ def add_run_parser(sub) -> argparse.ArgumentParser:
     """The ``run`` sub-command's flags."""
     p = sub.add_parser("run", help="drive a robot with the decisions while the potential "
                                    "converges")
-    add_map_args(p, scenarios=False)
+    add_map_args(p)
     add_events_arg(p)
+    p.add_argument("--hide", type=int, default=0, metavar="K",
+                   help="with --scen: hide K random obstacle cells of MAP (the true world) "
+                        "from the robot's map, anew for each scenario")
+    p.add_argument("--seed", type=int, default=0, help="of the hidden cells (default 0)")
     p.add_argument("--world", metavar="TRUE_MAP",
                    help="the real environment (same size as MAP); differences are found by "
                         "the robot's sensor (default: MAP itself)")
@@ -90,6 +95,10 @@ def cmd_run(args) -> int:
         return coarse["frame"]
 
     inp = load_map_input(args, world_frame if world is not None else None)
+    if args.scen:
+        return _scenarios(args, inp)
+    if args.hide:
+        raise UsageError("--hide K needs --scen FILE (it hides cells per scenario)")
     if not inp.goals:
         raise UsageError("no goal: give --goal X,Y (or G cells in the map)")
     starts = inp.starts or inp.map_starts
@@ -120,4 +129,63 @@ def cmd_run(args) -> int:
     print(f"{'reached' if run.reached else 'not reached'}: {run.reason}; {run.time} cycles "
           f"({run.seconds:.3g} s at {CLOCK_MHZ} MHz), {len(run.events)} events, path "
           f"{run.length:.2f} cells; wrote {args.out}", file=sys.stderr)
+    return 0
+
+
+def _scenarios(args, inp) -> int:
+    """Scenario mode: every scenario's loop with ``--hide`` cells hidden; one summary."""
+    if args.world is not None or args.events is not None or inp.goals or inp.starts:
+        raise UsageError("--scen runs the scenarios' starts and goals on MAP as the true "
+                         "world: give no --world, --events, --goal or --start with it")
+    if args.hide < 0:
+        raise UsageError(f"--hide {args.hide}: must not be negative")
+    if not inp.scenarios:
+        raise UsageError(f"--scen {args.scen}: no scenario")
+    staging = Staging(Path(args.out))
+    choice = choose(args, inp, [[s.goal] for s in inp.scenarios],
+                    f"harmonic run {inp.grid.name}: {len(inp.scenarios)} scenarios, "
+                    f"{args.hide} hidden obstacle cells each", quiet=args.quiet)
+    config = choice.config
+    ox, oy = inp.window.offset
+
+    def on_run(i, run, rec):
+        if not args.quiet:
+            print(f"  scenario {i + 1}/{len(inp.scenarios)}: {rec['reason']}, "
+                  f"{rec['cycles']} cycles, ratio {rec['path_length_ratio']}",
+                  file=sys.stderr)
+
+    try:
+        runs = run_scenarios(config, inp.grid.free, inp.scenarios, args.hide, seed=args.seed,
+                             speed=args.speed, sensor=args.sensor,
+                             max_cycles=args.max_cycles, on_run=on_run)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    records = []
+    for _, rec in runs:
+        rec = dict(rec, start=[rec["start"][0] + ox, rec["start"][1] + oy],
+                   goal=[rec["goal"][0] + ox, rec["goal"][1] + oy],
+                   hidden=[[x + ox, y + oy] for x, y in rec["hidden"]])
+        records.append(rec)
+    reached = [r for r in records if r["reached"]]
+    ratios = [r["path_length_ratio"] for r in reached if r["path_length_ratio"]]
+    first_run, first = runs[0]
+    summary = run_summary(first_run, map_name=str(args.map), world_name=None,
+                          window=inp.window, config=config,
+                          start=inp.scenarios[0].start, world_free=inp.grid.free,
+                          speed=args.speed, sensor=args.sensor, auto=choice.as_dict())
+    summary.update({
+        "scenarios": records, "runs": len(records), "hide": args.hide, "seed": args.seed,
+        "reached": len(reached),
+        "path_length_ratio": round(float(np.mean(ratios)), 4) if ratios else None,
+        "cycles_to_goal_mean": round(float(np.mean([r["cycles"] for r in reached])), 1)
+        if reached else None,
+        "first_convergence_cycles_mean": round(float(np.mean(
+            [r["first_convergence_cycles"] for r in records
+             if r["first_convergence_cycles"] is not None] or [0])), 1),
+        "drawn": "the first scenario (trajectory.csv, run.png, run.gif)",
+    })
+    with staging as tmp:
+        write_run_outputs(summary, first_run, inp.window, tmp)
+    print(f"{len(reached)}/{len(records)} scenarios reached the goal, mean path ratio "
+          f"{summary['path_length_ratio']}; wrote {args.out}", file=sys.stderr)
     return 0

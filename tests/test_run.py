@@ -154,3 +154,20 @@ def test_bad_input_one_line_exit_2(tmp_path, args, message):
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and message in r.stderr, r.stderr
     assert not out.exists()
+
+
+def test_scenario_mode_hides_obstacles_and_sums_up(tmp_path):
+    out = tmp_path / "out"
+    r = harmonic("run", f"{MAPS}/movingai/lak105d.map", "--scen",
+                 f"{MAPS}/movingai/lak105d.map.scen", "--limit", "3", "--hide", "8",
+                 "--speed", "1", "--array", "12x18", "--pmax", "96", "--out", out, "-q")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["runs"] == 3 == len(s["scenarios"])
+    world = load_map(f"{MAPS}/movingai/lak105d.map").free
+    for rec in s["scenarios"]:
+        assert len(rec["hidden"]) == 8
+        assert all(not world[y, x] for x, y in rec["hidden"])
+        if rec["status"] == "complete":
+            assert rec["reached"]
+    assert s["reached"] == sum(rec["reached"] for rec in s["scenarios"])

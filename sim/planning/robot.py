@@ -44,7 +44,7 @@ from sim.planning.trajectory import octile_distance
 
 __all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "tick_period",
            "Sample", "SeenEvent", "Frame", "RobotRun", "RobotLoop", "run_summary",
-           "hide_obstacles"]
+           "hide_obstacles", "run_scenarios"]
 
 #: Cells the robot moves per tick (the tick period follows from the speed).
 STEP = 0.25
@@ -509,4 +509,37 @@ def hide_obstacles(world_free: np.ndarray, k: int, rng: np.random.Generator,
     if len(xs):
         for i in rng.choice(len(xs), size=min(k, len(xs)), replace=False):
             out[ys[i], xs[i]] = True
+    return out
+
+
+def run_scenarios(config: HarmonicConfig, world_free: np.ndarray, scenarios, hide: int, *,
+                  seed: int = 0, speed: float = DEFAULT_SPEED, sensor: float = DEFAULT_SENSOR,
+                  max_cycles: int | None = None, on_run=None) -> list[tuple[RobotRun, dict]]:
+    """One loop per scenario on ``world_free`` with ``hide`` obstacle cells hidden from the
+    robot's map (drawn anew per scenario from ``seed``).
+
+    Returns every run with its record: ``start``, ``goal``, ``hidden`` (cells), ``reached``,
+    ``reason``, ``cycles`` (robot clock at the end), ``first_convergence_cycles``,
+    ``path_length``, ``optimal_length`` (the scenario's, in the true world) and
+    ``path_length_ratio``; ``on_run(i, run, record)`` is called after each.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    for i, s in enumerate(scenarios):
+        known = hide_obstacles(world_free, hide, rng)
+        hidden = [(int(x), int(y)) for y, x in zip(*np.nonzero(known & ~world_free))]
+        problem = golden.prepare(known, [s.goal], config)
+        run = RobotLoop(config, problem, s.start, world=world_free, speed=speed,
+                        sensor=sensor, max_cycles=max_cycles).run()
+        opt = s.optimal_length
+        rec = {"start": list(s.start), "goal": list(s.goal), "hidden": hidden,
+               "reached": run.reached, "reason": run.reason, "cycles": run.time,
+               "first_convergence_cycles": run.first_convergence,
+               "hardware_cycles": run.result.cycles, "status": run.result.status,
+               "events_seen": len(run.events), "path_length": round(run.length, 4),
+               "optimal_length": opt,
+               "path_length_ratio": round(run.length / opt, 4) if run.reached and opt else None}
+        out.append((run, rec))
+        if on_run is not None:
+            on_run(i, run, rec)
     return out
