@@ -44,7 +44,7 @@ from sim.planning.trajectory import octile_distance
 
 __all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "tick_period",
            "Sample", "SeenEvent", "Frame", "RobotRun", "RobotLoop", "run_summary",
-           "hide_obstacles", "run_scenarios"]
+           "hide_obstacles", "run_scenarios", "window_decision", "pass_decision"]
 
 #: Cells the robot moves per tick (the tick period follows from the speed).
 STEP = 0.25
@@ -179,6 +179,23 @@ class RobotRun:
     @property
     def seconds(self) -> float:
         return self.time / (CLOCK_MHZ * 1e6)
+
+
+def window_decision(padded: np.ndarray, lx: int, ly: int):
+    """The decision module on the window of local node ``(lx, ly)`` of a padded block."""
+    v = bignum.to_ints(padded[:, ly:ly + 3, lx:lx + 3])
+    return decide(v[1, 1], v[1, 2], v[0, 1], v[1, 0], v[2, 1])
+
+
+def pass_decision(config: HarmonicConfig, block: int, padded: np.ndarray, cycle: int,
+                  precision: int, x_fixed: int, y_fixed: int):
+    """The decision a pass over ``block`` starting at counter ``cycle`` makes for a robot at
+    ``(x_fixed, y_fixed)``: ``(ready, decision)``, ``ready`` the first counter value at which
+    a host read of ``DECISION`` returns it; ``None`` when the robot is in another block."""
+    blk, lx, ly = position(x_fixed, y_fixed, config)
+    if blk != block:
+        return None
+    return cycle + precision + DECISION_READ, window_decision(padded, lx, ly)
 
 
 class _Stop(Exception):
@@ -375,20 +392,18 @@ class RobotLoop:
 
     def _on_pass(self, model, block, padded, cycle):
         self._catch_up(cycle)
-        blk, lx, ly = position(self.x, self.y, self.config)
-        if blk != block:
-            return
-        d = self._decide(padded, lx, ly)
-        self.decisions.append((cycle + model.precision + DECISION_READ, cycle, d))
-        del self.decisions[:-4]
+        made = pass_decision(self.config, block, padded, cycle, model.precision, self.x,
+                             self.y)
+        if made is not None:
+            self.decisions.append((made[0], cycle, made[1]))
+            del self.decisions[:-4]
 
     def _on_sweep(self, model):
         self._frame(self.next_tick - self.period)
 
     @staticmethod
     def _decide(padded, lx, ly):
-        v = bignum.to_ints(padded[:, ly:ly + 3, lx:lx + 3])
-        return decide(v[1, 1], v[1, 2], v[0, 1], v[1, 0], v[2, 1])
+        return window_decision(padded, lx, ly)
 
     def _frame(self, time: int):
         m = self.model
