@@ -50,7 +50,8 @@ def add_run_parser(sub) -> argparse.ArgumentParser:
                    help=f"cells per 1000 clock cycles (default {DEFAULT_SPEED:.3g}: 0.5 m/s on "
                         "5 cm cells at 150 MHz)")
     p.add_argument("--max-cycles", type=int, default=None, metavar="N",
-                   help="stop the robot's clock here (default: 16 ticks per cell of the map)")
+                   help="stop the robot's clock here (default: 16 ticks per cell of the map, "
+                        "plus 1000 iterations at pmax per cell for the array)")
     p.add_argument("--sim", default="golden", help="golden (icarus, verilator: not yet)")
     add_config_args(p)
     p.add_argument("--out", required=True, metavar="DIR")
@@ -124,6 +125,8 @@ def cmd_run(args) -> int:
                           window=inp.window, config=config, start=start,
                           world_free=np.asarray(world_free, dtype=bool), speed=args.speed,
                           sensor=args.sensor, auto=choice.as_dict())
+    # The array alone on the robot's map, for comparison with the drive.
+    summary["plan_cycles"] = golden.GoldenModel(config, problem).run().cycles
     with staging as tmp:
         write_run_outputs(summary, run, inp.window, tmp)
     print(f"{'reached' if run.reached else 'not reached'}: {run.reason}; {run.time} cycles "
@@ -179,9 +182,7 @@ def _scenarios(args, inp) -> int:
         "path_length_ratio": round(float(np.mean(ratios)), 4) if ratios else None,
         "cycles_to_goal_mean": round(float(np.mean([r["cycles"] for r in reached])), 1)
         if reached else None,
-        "first_convergence_cycles_mean": round(float(np.mean(
-            [r["first_convergence_cycles"] for r in records
-             if r["first_convergence_cycles"] is not None] or [0])), 1),
+        "plan_cycles_mean": round(float(np.mean([r["plan_cycles"] for r in records])), 1),
         "drawn": "the first scenario (trajectory.csv, run.png, run.gif)",
     })
     with staging as tmp:

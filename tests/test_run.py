@@ -126,7 +126,8 @@ def test_run_outputs(tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     for key in ("reached", "cycles", "seconds_at_150MHz", "path_length", "path_length_ratio",
-                "events_seen", "precision", "hardware_cycles", "first_convergence_cycles"):
+                "events_seen", "precision", "hardware_cycles", "first_convergence_cycles",
+                "plan_cycles"):
         assert key in s
     assert s["reached"] and 0.8 < s["path_length_ratio"] < 1.3
     with open(out / "trajectory.csv") as f:
@@ -171,3 +172,4 @@ def test_scenario_mode_hides_obstacles_and_sums_up(tmp_path):
         if rec["status"] == "complete":
             assert rec["reached"]
     assert s["reached"] == sum(rec["reached"] for rec in s["scenarios"])
+    assert all(rec["plan_cycles"] > 0 for rec in s["scenarios"])

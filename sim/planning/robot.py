@@ -229,7 +229,8 @@ class RobotLoop:
     events : sequence of golden.Event, optional
         File events, their ``cycle`` in the robot's clock.
     max_cycles : int, optional
-        Robot clock limit (default: 16 ticks per cell of the grid).
+        Robot clock limit (default: 16 ticks per cell of the grid plus 1,000 iterations at
+        pmax per cell).
     """
 
     def __init__(self, config: HarmonicConfig, problem: golden.Problem, start, *,
@@ -251,8 +252,9 @@ class RobotLoop:
         self.map_shape = (rows, cols)
         self.x = start[0] * _ONE + _ONE // 2
         self.y = start[1] * _ONE + _ONE // 2
+        # Default: 16 ticks per cell of driving, and room for the array to compute.
         self.max_cycles = max_cycles if max_cycles is not None else \
-            16 * rows * cols * self.period
+            16 * rows * cols * self.period + 1000 * rows * cols * (config.pmax + 2)
         self.file_events = [_Pending(e.cycle, e.kind, e.x, e.y) for e in events]
         self.model = golden.GoldenModel(config, problem, on_boundary=self._on_boundary,
                                         on_pass=self._on_pass, progress=self._on_sweep,
@@ -535,6 +537,7 @@ def run_scenarios(config: HarmonicConfig, world_free: np.ndarray, scenarios, hid
 
     Returns every run with its record: ``start``, ``goal``, ``hidden`` (cells), ``reached``,
     ``reason``, ``cycles`` (robot clock at the end), ``first_convergence_cycles``,
+    ``plan_cycles`` (the array alone on the robot's map, run to its end),
     ``path_length``, ``optimal_length`` (the scenario's, in the true world) and
     ``path_length_ratio``; ``on_run(i, run, record)`` is called after each.
     """
@@ -544,13 +547,14 @@ def run_scenarios(config: HarmonicConfig, world_free: np.ndarray, scenarios, hid
         known = hide_obstacles(world_free, hide, rng)
         hidden = [(int(x), int(y)) for y, x in zip(*np.nonzero(known & ~world_free))]
         problem = golden.prepare(known, [s.goal], config)
+        plan_cycles = golden.GoldenModel(config, problem).run().cycles
         run = RobotLoop(config, problem, s.start, world=world_free, speed=speed,
                         sensor=sensor, max_cycles=max_cycles).run()
         opt = s.optimal_length
         rec = {"start": list(s.start), "goal": list(s.goal), "hidden": hidden,
                "reached": run.reached, "reason": run.reason, "cycles": run.time,
                "first_convergence_cycles": run.first_convergence,
-               "hardware_cycles": run.result.cycles, "status": run.result.status,
+               "plan_cycles": plan_cycles, "hardware_cycles": run.result.cycles, "status": run.result.status,
                "events_seen": len(run.events), "path_length": round(run.length, 4),
                "optimal_length": opt,
                "path_length_ratio": round(run.length / opt, 4) if run.reached and opt else None}
