@@ -212,8 +212,13 @@ class HarmonicTop(wiring.Component):
         decisions = Signal(8)
         with m.If(decision.done):
             m.d.sync += decisions.eq(decisions + 1)
+        # The decision cycle of a visit's last iteration also raises pass_start (a next
+        # iteration starts there speculatively); only a pass that goes on is read, so the
+        # robot never gets a decision made of the streams that follow the visit.
+        in_pass = Signal()
+        m.d.comb += in_pass.eq(ctl.bus.node.bit)
         m.d.comb += [
-            decision.start.eq(start[-1]),
+            decision.start.eq(start[-1] & in_pass),
             decision.precision.eq(ctl.precision),
             decision.h.eq(h), decision.e.eq(e), decision.n.eq(n),
             decision.w.eq(w), decision.s.eq(s),

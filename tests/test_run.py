@@ -9,11 +9,17 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from amaranth.sim import Simulator
+
+from hdl.host import REGISTERS
 from hdl.params import HarmonicConfig
+from hdl.top import HarmonicTop
 from sim import golden
-from sim.maps import load_map, reachable
+from sim.hardware.amaranth_host import amaranth_session
+from sim.hardware.codec import Decision, cell_centre
+from sim.maps import generators, load_map, reachable
 from sim.planning.events import write_events
-from sim.planning.robot import RobotLoop, hide_obstacles, tick_period
+from sim.planning.robot import RobotLoop, hide_obstacles, pass_decision, tick_period
 from sim.planning.trajectory import octile_distance
 
 MAPS = "examples/maps"
@@ -173,3 +179,54 @@ def test_scenario_mode_hides_obstacles_and_sums_up(tmp_path):
             assert rec["reached"]
     assert s["reached"] == sum(rec["reached"] for rec in s["scenarios"])
     assert all(rec["plan_cycles"] > 0 for rec in s["scenarios"])
+
+
+# -- the golden loop's decision timing against the design (Amaranth simulation) ----------------
+def _rtl_decision_changes(config, problem, x_fixed, y_fixed, n_cycles):
+    """Counter values at which a host read of ``DECISION`` first returns each new decision,
+    with its valid bit and triangle, for a robot standing at ``(x_fixed, y_fixed)``."""
+    dut = HarmonicTop(config)
+    out = {}
+
+    async def bench(ctx):
+        host = amaranth_session(ctx, dut.bus, config)
+        await host.load_map(problem.const, problem.sat, verify=False)
+        await host.bus.write_many([(REGISTERS["ROBOT_X"], x_fixed),
+                                   (REGISTERS["ROBOT_Y"], y_fixed)])
+        await host.start()
+        # One read a cycle: the counter, then DECISION at every following counter value.
+        out["words"] = await host.bus.read_many(
+            [REGISTERS["CYCLES_LO"]] + [REGISTERS["DECISION"]] * n_cycles)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    first, *words = out["words"]
+    changes, count = [], Decision.count_of(words[0])
+    for i, w in enumerate(words):
+        if Decision.count_of(w) != count:
+            count = Decision.count_of(w)
+            changes.append((first + 1 + i, w & 1, (w >> 1 & 3) if w & 1 else 0))
+    return changes
+
+
+@pytest.mark.slow
+def test_decisions_are_readable_when_the_golden_loop_says():
+    """Every decision the design makes during a run comes at the counter value, and with the
+    outputs, that :func:`sim.planning.robot.pass_decision` gives (the robot's timing)."""
+    config = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(2, 2), pmax=16,
+                            schedule=(8, 16), iters=3)
+    free = generators.random_obstacles(12, 11, 0.15, seed=1).free
+    ys, xs = np.nonzero(free)
+    problem = golden.prepare(free, [(int(xs[len(xs) // 2]), int(ys[len(xs) // 2]))], config)
+    rx, ry = cell_centre(int(xs[3])), cell_centre(int(ys[3]))
+    made = []
+    model = golden.GoldenModel(config, problem, on_pass=lambda m, b, pad, c: made.append(
+        pass_decision(config, b, pad, c, m.precision, rx, ry)))
+    r = model.run()
+    gold = [(ready, int(d.valid), d.triangle if d.valid else 0)
+            for ready, d in filter(None, made)]
+    rtl = _rtl_decision_changes(config, problem, rx, ry, r.cycles)
+    assert len(gold) > 10
+    assert rtl == gold

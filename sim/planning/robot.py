@@ -56,7 +56,7 @@ DEFAULT_SENSOR = 3.0
 #: Cycles from a pass's first cycle to the first one in which its decision can be read,
 #: less the precision: the window's registers, the decision module's latency after the
 #: last bit, one cycle for the result register.
-DECISION_READ = WINDOW_LATENCY + DECISION_LATENCY
+DECISION_READ = WINDOW_LATENCY + DECISION_LATENCY + 1
 #: Most animation frames kept.
 MAX_FRAMES = 60
 
