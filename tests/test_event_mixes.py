@@ -6,12 +6,19 @@ not below that map's least fixed point (at the final precision); the stuck count
 count of the values, and the status agrees with it.
 """
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from cases import event_case
+from hdl.params import HarmonicConfig
 from sim import golden
 from sim.golden import bignum
+from sim.maps import load_map
+from sim.planning.events import read_events, write_events
 
 SEEDS = range(100)
 
@@ -37,3 +44,66 @@ def test_random_event_mix(seed):
     assert r.status == ("complete" if stuck == 0 else "incomplete")
     if r.status == "incomplete":
         assert p == case.config.schedule[-1]
+
+
+# -- --events FILE on the command line -------------------------------------------------------
+def _harmonic(*args):
+    return subprocess.run([sys.executable, "-m", "gen.cli", *map(str, args)],
+                          capture_output=True, text=True)
+
+
+def test_event_file_round_trip(tmp_path):
+    events = [golden.Event(10, "set_goal", 1, 2), golden.Event(10, "clear_obstacle", 0, 0),
+              golden.Event(500, "set_obstacle", 3, 1)]
+    write_events(tmp_path / "e.csv", events)
+    assert read_events(tmp_path / "e.csv", (4, 5)) == events
+
+
+def test_plan_with_events_matches_the_golden_model(tmp_path):
+    path = tmp_path / "events.csv"
+    path.write_text("cycle,kind,x,y\n# the goal moves, a wall opens\n"
+                    "2000,clear_goal,13,4\n2000,set_goal,2,2\n6000,clear_obstacle,6,1\n")
+    out = tmp_path / "out"
+    r = _harmonic("plan", "examples/maps/two-rooms.txt", "--goal", "13,4", "--start", "12,5",
+                  "--array", "6x6", "--pmax", "64", "--events", path, "--out", out, "-q")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    free = load_map("examples/maps/two-rooms.txt").free
+    config = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(2, 3), pmax=64)
+    model = golden.GoldenModel(config, golden.prepare(free, [(13, 4)], config),
+                               read_events(path, free.shape))
+    ref = model.run()
+    assert (s["events_applied"], s["events_held"], s["cycles"]) == (
+        ref.events_applied, ref.events_held, ref.cycles)
+    assert ref.events_applied == 3
+    assert s["goals"] == [[2, 2]] and s["paths"][0]["goal"] == [2, 2]
+    npz = np.load(out / "potential.npz")
+    assert np.array_equal(bignum.to_ints(bignum.from_limbs64(npz["limbs"], ref.precision)),
+                          bignum.to_ints(ref.values)[:7, :15])
+
+
+@pytest.mark.parametrize("rows, message", [
+    ("10,jump,1,1", "line 2: unknown kind 'jump'"),
+    ("10,set_goal,15,1", "line 2: cell 15,1 is outside the 15x7 map"),
+    ("-5,set_goal,1,1", "line 2: cycle -5 is negative"),
+    ("10,set_goal,1,1\n5,set_goal,2,1", "line 3: cycle 5 comes after cycle 10"),
+    ("1,set_goal,1", "line 2: '1,set_goal,1' has 3 fields"),
+    ("x,set_goal,1,1", "line 2: cycle 'x' is not a whole number"),
+])
+def test_bad_event_rows_exit_2_and_write_nothing(tmp_path, rows, message):
+    path = tmp_path / "events.csv"
+    path.write_text("cycle,kind,x,y\n" + rows + "\n")
+    out = tmp_path / "out"
+    r = _harmonic("plan", "examples/maps/two-rooms.txt", "--array", "6x6", "--pmax", "64",
+                  "--events", path, "--out", out)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and message in r.stderr, r.stderr
+    assert not out.exists()
+
+
+def test_events_refused_with_resampling(tmp_path):
+    path = tmp_path / "events.csv"
+    write_events(path, [golden.Event(10, "set_obstacle", 3, 3)])
+    r = _harmonic("plan", "examples/maps/two-rooms.txt", "--scale", "2", "--events", path,
+                  "--out", tmp_path / "out")
+    assert r.returncode == 2 and "cannot be used with --scale/--cell" in r.stderr
