@@ -29,8 +29,8 @@ from sim.planning.planner import select_scenarios
 from sim.planning.precision import find_precision_for_runs
 
 __all__ = ["UsageError", "DEFAULTS", "add_config_args", "config_from_args", "choice_from_args",
-           "add_map_args", "add_events_arg", "MapInput", "load_map_input", "describe_window", "choose",
-           "show_probe", "world_values", "Staging", "Progress"]
+           "add_map_args", "add_events_arg", "MapInput", "load_map_input", "describe_window",
+           "choose", "show_probe", "world_values", "Staging", "Progress"]
 
 #: The default design (SPEC section 4), whose fields are the flags' defaults.
 DEFAULTS = HarmonicConfig()

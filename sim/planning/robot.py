@@ -554,7 +554,8 @@ def run_scenarios(config: HarmonicConfig, world_free: np.ndarray, scenarios, hid
         rec = {"start": list(s.start), "goal": list(s.goal), "hidden": hidden,
                "reached": run.reached, "reason": run.reason, "cycles": run.time,
                "first_convergence_cycles": run.first_convergence,
-               "plan_cycles": plan_cycles, "hardware_cycles": run.result.cycles, "status": run.result.status,
+               "plan_cycles": plan_cycles, "hardware_cycles": run.result.cycles,
+               "status": run.result.status,
                "events_seen": len(run.events), "path_length": round(run.length, 4),
                "optimal_length": opt,
                "path_length_ratio": round(run.length / opt, 4) if run.reached and opt else None}
