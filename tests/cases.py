@@ -1,4 +1,5 @@
-"""Random cases shared by the tests: small maps, goals and goal/obstacle event mixes.
+"""Random cases shared by the tests: small maps, goals and goal/obstacle event mixes; the
+command line run in the test's own process (``cli_run``).
 
 ``event_case(seed)`` is the one generator of random event mixes: the golden-model property
 tests (``test_event_mixes.py``) and the cocotb replays draw the same cases from it, so a
@@ -7,15 +8,20 @@ failing seed can be rerun in either (``from cases import event_case``).
 
 from __future__ import annotations
 
+import contextlib
+import io
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
+
+from gen.cli import main
 
 from hdl.params import HarmonicConfig
 from sim import golden
 from sim.maps import generators
 
-__all__ = ["KINDS", "EventCase", "event_case"]
+__all__ = ["KINDS", "EventCase", "event_case", "cli_run"]
 
 KINDS = ("set_goal", "clear_goal", "set_obstacle", "clear_obstacle")
 
@@ -65,3 +71,15 @@ def event_case(seed: int, *, shape=(10, 16), array=(6, 6), blocks=(2, 3),
     events.sort(key=lambda e: e[0])
     return EventCase(seed, config, free, goals,
                      [golden.Event(c, k, x, y) for c, k, x, y in events])
+
+
+def cli_run(*args) -> SimpleNamespace:
+    """``harmonic ARGS`` in this process (no interpreter start per call): ``returncode`` and
+    ``stderr`` as :func:`subprocess.run` gives them."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        try:
+            code = main([str(a) for a in args])
+        except SystemExit as exc:
+            code = exc.code
+    return SimpleNamespace(returncode=code, stderr=err.getvalue())

@@ -7,13 +7,11 @@ count of the values, and the status agrees with it.
 """
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from cases import event_case
+from cases import cli_run, event_case
 from hdl.params import HarmonicConfig
 from sim import golden
 from sim.golden import bignum
@@ -21,6 +19,9 @@ from sim.maps import load_map
 from sim.planning.events import read_events, write_events
 
 SEEDS = range(100)
+#: Two small shapes, alternating by seed: four blocks (border storage between them) and two.
+SHAPES = (dict(shape=(8, 12), blocks=(2, 2), schedule=(8, 16, 24), horizon=15000),
+          dict(shape=(6, 12), blocks=(1, 2), schedule=(8, 16, 24), horizon=8000))
 
 
 def _fixed_point(const, sat, values, p) -> bool:
@@ -30,7 +31,7 @@ def _fixed_point(const, sat, values, p) -> bool:
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_random_event_mix(seed):
-    case = event_case(seed)
+    case = event_case(seed, **SHAPES[seed % 2])
     model = golden.GoldenModel(case.config, case.problem(), case.events, max_sweeps=20000)
     r = model.run()  # raises RuntimeError if it does not stop
     p = r.precision
@@ -48,8 +49,7 @@ def test_random_event_mix(seed):
 
 # -- --events FILE on the command line -------------------------------------------------------
 def _harmonic(*args):
-    return subprocess.run([sys.executable, "-m", "gen.cli", *map(str, args)],
-                          capture_output=True, text=True)
+    return cli_run(*args)
 
 
 def test_event_file_round_trip(tmp_path):

@@ -2,8 +2,6 @@
 
 import csv
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -11,6 +9,7 @@ from PIL import Image
 
 from amaranth.sim import Simulator
 
+from cases import cli_run
 from hdl.host import REGISTERS
 from hdl.params import HarmonicConfig
 from hdl.top import HarmonicTop
@@ -27,8 +26,8 @@ SMALL = HarmonicConfig(array=(12, 18), cluster=(3, 6), blocks=(3, 2), pmax=64)
 
 
 def harmonic(*args):
-    return subprocess.run([sys.executable, "-m", "gen.cli", *map(str, args)],
-                          capture_output=True, text=True)
+    """``harmonic`` in this process: its exit status and what it printed on stderr."""
+    return cli_run(*args)
 
 
 def _loop(world, known, goal, start, config=SMALL, **kw):
