@@ -1,5 +1,7 @@
 """Random goal/obstacle event mixes in the golden model: the properties that must hold
-whatever the order and timing of the events (issue 10, item 4; SPEC section 2).
+whatever the order and timing of the events (issue 10, item 4; SPEC section 2); mixes of the
+same kind on the generated hardware, equal to the golden replay bit for bit, counters
+included; ``--events`` on the command line.
 
 For every seed: the run stops; its values are a fixed point of the map it ends with; they are
 not below that map's least fixed point (at the final precision); the stuck count is the stuck
@@ -7,6 +9,8 @@ count of the values, and the status agrees with it.
 """
 
 import json
+import os
+import shutil
 
 import numpy as np
 import pytest
@@ -15,6 +19,7 @@ from cases import cli_run, event_case
 from hdl.params import HarmonicConfig
 from sim import golden
 from sim.golden import bignum
+from sim.hardware import runner as S
 from sim.maps import load_map
 from sim.planning.events import read_events, write_events
 
@@ -45,6 +50,48 @@ def test_random_event_mix(seed):
     assert r.status == ("complete" if stuck == 0 else "incomplete")
     if r.status == "incomplete":
         assert p == case.config.schedule[-1]
+
+
+# -- the same kind of mixes on the generated hardware (cocotb), bit for bit ---------------------
+#: Seeds run in cocotb, one configuration for all of them (one simulator build).
+HW_SEEDS = range(10)
+HW_CONFIG = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(1, 2), pmax=16,
+                           schedule=(8, 16), iters=3)
+SIM = os.environ.get("HARMONIC_SIM", "icarus")
+
+
+def _hw_case(seed):
+    case = event_case(seed, shape=(6, 12), array=HW_CONFIG.array, blocks=HW_CONFIG.blocks,
+                      schedule=HW_CONFIG.schedule, horizon=3000)
+    case.config = HW_CONFIG
+    return case
+
+
+def hardware_vs_golden(seed):
+    """One seed's mix on the hardware, with its golden replay and the differences."""
+    if SIM == "icarus" and shutil.which("iverilog") is None:
+        pytest.skip("Icarus Verilog is missing: apt-get install iverilog")
+    case = _hw_case(seed)
+    problem = case.problem()
+    hw = S.run_hardware(HW_CONFIG, problem.const, problem.sat, sim=SIM,
+                        events=[(e.cycle, e.kind, e.x, e.y) for e in case.events])
+    model, ref = S.golden_replay(HW_CONFIG, problem, hw["events"])
+    return case, hw, ref, S.compare(HW_CONFIG, model, ref, hw)
+
+
+# Slow for now: one simulator process per seed (about 20 s each here). With the bench that
+# runs many problems in one process, these ten belong in the default set.
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", HW_SEEDS)
+def test_random_event_mix_on_hardware(seed):
+    case, hw, ref, diffs = hardware_vs_golden(seed)
+    assert diffs == []
+    assert hw["events_applied"] == len(case.events) == ref.events_applied
+    # The events reached the design in the file's order, cycles non-decreasing.
+    assert [(k, x, y) for _, k, x, y in hw["events"]] == [(e.kind, e.x, e.y)
+                                                          for e in case.events]
+    accepted = [c for c, *_ in hw["events"]]
+    assert accepted == sorted(accepted)
 
 
 # -- --events FILE on the command line -------------------------------------------------------
