@@ -6,8 +6,8 @@ visit with early stop, sweeps until no block changes, the stuck-node check, the 
 schedule, border storage that holds the other blocks' edges *as last written*, dynamic
 goal/obstacle events with the rising/falling rule, and the cycle count of every step.
 
-Values are exact integers of any precision (:mod:`sim.golden.bignum`); everything is whole-array
-numpy, with Python loops only over blocks, iterations and digits.
+Values are exact integers of any precision (:mod:`sim.golden.bignum`); a block visit is one
+call of the update kernel (:mod:`sim.golden.kernel`: compiled, or the numpy reference).
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ from scipy import ndimage
 
 from hdl.params import EVENT_LATENCY, HarmonicConfig
 import sim.golden.bignum as bignum
-from sim.golden.update import const_value, stuck, update
+import sim.golden.kernel as kernels
+from sim.golden.update import const_value
 
 __all__ = [
     "Event",
@@ -169,13 +170,17 @@ class GoldenModel:
         Called after every sweep with the model.
     max_sweeps : int, optional
         Safety limit; exceeding it raises ``RuntimeError``.
+    kernel : str, optional
+        The update kernel, ``"numba"`` or ``"numpy"`` (the reference); default
+        :data:`sim.golden.kernel.DEFAULT_KERNEL`.
     """
 
     def __init__(self, config: HarmonicConfig, problem: Problem, events: Iterable[Event] = (),
                  *, on_visit: Callable | None = None, progress: Callable | None = None,
                  on_boundary: Callable | None = None, on_pass: Callable | None = None,
-                 max_sweeps: int = 10_000_000):
+                 max_sweeps: int = 10_000_000, kernel: str | None = None):
         self.config = config
+        self.kernel = kernels.get(kernel)
         self.const = problem.const.copy()
         self.sat = problem.sat.copy()
         self.events = sorted(events, key=lambda e: e.cycle)
@@ -252,36 +257,43 @@ class GoldenModel:
 
     def _visit(self, block: int) -> bool:
         c, p = self.config, self.precision
-        bi, bj, rs, cs = self._block_slices(block)
-        const, sat = self.const[rs, cs], self.sat[rs, cs]
-        cv = const_value(sat, p)
-        padded = self.padded_block(block)
+        bi, bj, _, _ = self._block_slices(block)
+        if self.on_pass is not None:
+            return self._visit_by_pass(block)
+        # A sweep's stuck count is read only when no block changed in it (_converge), so a
+        # visit that changes skips the stuck test (its count comes back as None).
+        iterations, first_changed, n_stuck = self.kernel.visit(
+            self.values, self.north, self.south, self.west, self.east, self.const, self.sat,
+            bi, bj, c.array, c.iters, p, stuck_when_changed=False)
+        self._visit_stuck += n_stuck or 0
+        self.block_iterations += iterations
+        self.cycles += c.visit_cycles(p, iterations)
+        if self.on_visit is not None:
+            self.on_visit(self, block, iterations, first_changed)
+        return first_changed
+
+    def _visit_by_pass(self, block: int) -> bool:
+        """A visit one iteration at a time, ``on_pass`` told at each pass's first cycle.
+
+        One-iteration kernel visits in a row are the same visit: each reads the block's own
+        border ring (which only the other blocks write) and the values the last one left.
+        """
+        c, p = self.config, self.precision
+        bi, bj, _, _ = self._block_slices(block)
         first_changed = False
         for it in range(c.iters):
-            if self.on_pass is not None:
-                self.on_pass(self, block, padded, self.cycles + c.BLOCK_ENTER_CYCLES
-                             + it * c.iteration_cycles(p))
-            new = update(padded, const, cv, p)
-            changed = bool((~bignum.equal(new, padded[:, 1:-1, 1:-1])).any())
+            self.on_pass(self, block, self.padded_block(block),
+                         self.cycles + c.BLOCK_ENTER_CYCLES + it * c.iteration_cycles(p))
+            _, changed, n_stuck = self.kernel.visit(
+                self.values, self.north, self.south, self.west, self.east, self.const,
+                self.sat, bi, bj, c.array, 1, p, stuck_when_changed=False)
             if it == 0:
                 first_changed = changed
-                self._visit_stuck += int(stuck(padded, const).sum())
-            self.block_iterations += 1
-            padded[:, 1:-1, 1:-1] = new
+                self._visit_stuck += n_stuck or 0
             if not changed:
                 break
+        self.block_iterations += it + 1
         self.cycles += c.visit_cycles(p, it + 1)
-        block_values = padded[:, 1:-1, 1:-1]
-        self.values[:, rs, cs] = block_values
-        # Long-range links: this block's edges go to the opposite borders of its neighbours.
-        if bi + 1 < c.blocks[0]:
-            self.north[:, bi + 1, bj] = block_values[:, -1, :]
-        if bi > 0:
-            self.south[:, bi - 1, bj] = block_values[:, 0, :]
-        if bj + 1 < c.blocks[1]:
-            self.west[:, bi, bj + 1] = block_values[:, :, -1]
-        if bj > 0:
-            self.east[:, bi, bj - 1] = block_values[:, :, 0]
         if self.on_visit is not None:
             self.on_visit(self, block, it + 1, first_changed)
         return first_changed
