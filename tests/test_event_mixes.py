@@ -53,11 +53,13 @@ def test_random_event_mix(seed):
 
 
 # -- the same kind of mixes on the generated hardware (cocotb), bit for bit ---------------------
-#: Seeds run in cocotb, one configuration for all of them (one simulator build).
+#: Seeds run in cocotb by default, and further ones behind the slow marker.
 HW_SEEDS = range(10)
+HW_SLOW_SEEDS = range(10, 40)
+#: One configuration for every hardware seed, so one build serves them all.
 HW_CONFIG = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(1, 2), pmax=16,
                            schedule=(8, 16), iters=3)
-SIM = os.environ.get("HARMONIC_SIM", "icarus")
+SIM = os.environ.get("HARMONIC_SIM") or S.default_simulator()
 
 
 def _hw_case(seed):
@@ -67,24 +69,29 @@ def _hw_case(seed):
     return case
 
 
-def hardware_vs_golden(seed):
-    """One seed's mix on the hardware, with its golden replay and the differences."""
+def hardware_vs_golden(seeds) -> dict:
+    """Every seed's mix in one simulator process, each with its golden replay and the
+    differences between the two."""
     if SIM == "icarus" and shutil.which("iverilog") is None:
         pytest.skip("Icarus Verilog is missing: apt-get install iverilog")
-    case = _hw_case(seed)
-    problem = case.problem()
-    hw = S.run_hardware(HW_CONFIG, problem.const, problem.sat, sim=SIM,
-                        events=[(e.cycle, e.kind, e.x, e.y) for e in case.events])
-    model, ref = S.golden_replay(HW_CONFIG, problem, hw["events"])
-    return case, hw, ref, S.compare(HW_CONFIG, model, ref, hw)
+    cases = [_hw_case(s) for s in seeds]
+    problems = [c.problem() for c in cases]
+    hws = S.run_problems(HW_CONFIG, [
+        S.Problem(p.const, p.sat, tuple((e.cycle, e.kind, e.x, e.y) for e in c.events))
+        for c, p in zip(cases, problems)], sim=SIM)
+    out = {}
+    for seed, case, problem, hw in zip(seeds, cases, problems, hws):
+        model, ref = S.golden_replay(HW_CONFIG, problem, hw["events"])
+        out[seed] = (case, hw, ref, S.compare(HW_CONFIG, model, ref, hw))
+    return out
 
 
-# Slow for now: one simulator process per seed (about 20 s each here). With the bench that
-# runs many problems in one process, these ten belong in the default set.
-@pytest.mark.slow
-@pytest.mark.parametrize("seed", HW_SEEDS)
-def test_random_event_mix_on_hardware(seed):
-    case, hw, ref, diffs = hardware_vs_golden(seed)
+@pytest.fixture(scope="module")
+def hardware_runs():
+    return hardware_vs_golden(list(HW_SEEDS))
+
+
+def _check(case, hw, ref, diffs):
     assert diffs == []
     assert hw["events_applied"] == len(case.events) == ref.events_applied
     # The events reached the design in the file's order, cycles non-decreasing.
@@ -92,6 +99,17 @@ def test_random_event_mix_on_hardware(seed):
                                                           for e in case.events]
     accepted = [c for c, *_ in hw["events"]]
     assert accepted == sorted(accepted)
+
+
+@pytest.mark.parametrize("seed", HW_SEEDS)
+def test_random_event_mix_on_hardware(hardware_runs, seed):
+    _check(*hardware_runs[seed])
+
+
+@pytest.mark.slow
+def test_more_random_event_mixes_on_hardware():
+    for run in hardware_vs_golden(list(HW_SLOW_SEEDS)).values():
+        _check(*run)
 
 
 # -- --events FILE on the command line -------------------------------------------------------
