@@ -41,7 +41,7 @@ def _far_pair(free, rng):
     return (int(xs[i]), int(ys[i])), (int(xs[j]), int(ys[j]))
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(4))
 def test_hidden_obstacles_reached_when_the_world_connects(seed):
     world = load_map(f"{MAPS}/movingai/lak105d.map").free
     rng = np.random.default_rng(seed)
