@@ -21,6 +21,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from sim.golden.decision import decide
+
 __all__ = ["Path", "discrete_path", "robot_path", "octile_length", "octile_distance"]
 
 # E, N, W, S in (dx, dy), the decision module's order.
@@ -114,8 +116,6 @@ def robot_path(values: np.ndarray, free: np.ndarray, goal: np.ndarray, start: tu
         default :func:`sim.golden.decision.decide` on ``values`` (e.g. the simulated hardware's
         decisions read through the host interface instead).
     """
-    from sim.golden.decision import decide
-
     def default_decider(x, y):
         return decide(values[y, x], _value(values, x + 1, y), _value(values, x, y - 1),
                       _value(values, x - 1, y), _value(values, x, y + 1))
