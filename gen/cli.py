@@ -1,5 +1,5 @@
-"""The ``harmonic`` command line: ``plan``, ``precision``, ``generate``, ``simulate``, ``build``,
-``board run``, ``report``.
+"""The ``harmonic`` command line: ``plan``, ``precision``, ``generate``, ``simulate``, ``run``,
+``build``, ``board run``, ``report``.
 
 Bad input gets one line on stderr and exit status 2, and nothing is written to ``--out``.
 """
@@ -11,10 +11,12 @@ import json
 import sys
 from pathlib import Path
 
-from gen import board, generate, simulate
-from gen.options import (Staging, Progress, UsageError, add_config_args, add_map_args, choose,
+from gen import board, generate, run, simulate
+from gen.options import (Staging, Progress, UsageError, add_config_args, add_events_arg,
+                         add_map_args, choose,
                          config_from_args, describe_window, load_map_input, show_probe,
                          world_values)
+from gen.synth import SynthError
 from hdl.params import MIN_PRECISION
 from sim import report
 from sim.maps import reachable
@@ -56,7 +58,8 @@ def cmd_plan(args) -> int:
 
     try:
         result = plan(config, grid, runs, map_name=str(args.map), progress=progress,
-                      on_run=on_run, window=inp.window, auto=choice.as_dict())
+                      on_run=on_run, window=inp.window, auto=choice.as_dict(),
+                      events=inp.events)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     with staging as tmp:
@@ -99,7 +102,11 @@ def cmd_generate(args) -> int:
     config = config_from_args(args)
     staging = Staging(Path(args.out))
     with staging as tmp:
-        report = generate.generate(config, tmp, unit=args.unit, quiet=args.quiet)
+        try:
+            report = generate.generate(config, tmp, unit=args.unit, quiet=args.quiet,
+                                       area=args.area)
+        except SynthError as exc:
+            raise UsageError(str(exc)) from None
     print(f"wrote {args.out}: {', '.join(report['files'])}", file=sys.stderr)
     return 0
 
@@ -121,6 +128,7 @@ def _parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="run the golden model on a map and draw trajectories")
     add_map_args(plan)
+    add_events_arg(plan)
     plan.add_argument("--spread", type=int, default=0, metavar="N",
                       help="add about N x N equally spread starts, on cells a goal reaches")
     add_config_args(plan)
@@ -140,19 +148,24 @@ def _parser() -> argparse.ArgumentParser:
     gen = sub.add_parser("generate", help="write the Verilog and the Virtex-4 project")
     add_config_args(gen)
     gen.add_argument("--unit", choices=("node", "cluster", "top"), default="top")
+    gen.add_argument("--area", action="store_true",
+                     help="also synthesise with Yosys (xc4v): area per unit in area.json/.md")
     gen.add_argument("--out", required=True, metavar="DIR")
     gen.add_argument("-q", "--quiet", action="store_true")
     gen.set_defaults(func=cmd_generate)
 
     sim = sub.add_parser("simulate", help="run the generated design in cocotb on a map")
     add_map_args(sim, scenarios=False)
+    add_events_arg(sim)
     add_config_args(sim)
-    sim.add_argument("--sim", default="icarus", help="icarus or verilator")
+    simulate.add_simulator_args(sim)
     sim.add_argument("--link", default="bus",
                      help="bus (driven directly) or uart (through the UART bridge)")
     sim.add_argument("--out", required=True, metavar="DIR")
     sim.add_argument("-q", "--quiet", action="store_true")
     sim.set_defaults(func=cmd_simulate)
+
+    run.add_run_parser(sub)
 
     build = sub.add_parser("build", help="bitstream of the design for a board (PyPI tools)")
     board.add_build_args(build)
@@ -162,6 +175,7 @@ def _parser() -> argparse.ArgumentParser:
     brd_sub = brd.add_subparsers(dest="board_command", required=True)
     brun = brd_sub.add_parser("run", help="the simulate job against a board on a serial port")
     add_map_args(brun, scenarios=False)
+    add_events_arg(brun)
     board.add_run_args(brun)
     brun.set_defaults(func=board.cmd_board_run)
 

@@ -2,7 +2,8 @@
 
 The same job as :mod:`sim.hardware.testbench_top` (:func:`sim.hardware.job.run_job`), with the
 host's bus transactions carried by :class:`sim.hardware.uart.UartLink` over a UART model
-instead of driven on the bus ports. Job file and result file as there; the job key ``checks``
+instead of driven on the bus ports. Job file (``config``, ``problems``) and result file (one
+result per problem) as there; the job key ``checks``
 (true, or ``"full"`` for the long bursts too) first runs :func:`bridge_checks`: every kind of
 host-bus operation round-trips, and damaged frames (a flipped bit, a lost byte, an unknown
 command) are refused, reported and not applied. The result then has ``checks``, and ``link``
@@ -100,34 +101,40 @@ async def bridge_checks(link: UartLink, port: CocotbUartPort, config: HarmonicCo
     return out
 
 
+async def _reset(dut):
+    dut.rst.value = 1
+    await ClockCycles(dut.clk, 3)
+    dut.rst.value = 0
+    await ClockCycles(dut.clk, 3)
+
+
 @cocotb.test()
 async def run_job_uart(dut):
-    """The job through the UART (and the bridge checks first, if asked)."""
+    """The job's problems through the UART, the design reset before each (and the bridge
+    checks first, if asked; their answers go with the first problem's result)."""
     job = json.loads(open(os.environ["HARMONIC_JOB"]).read())
     config = _config(job)
     cocotb.start_soon(Clock(dut.clk, PERIOD_NS, unit="ns").start())
     port = CocotbUartPort(dut.clk, dut.rx, dut.tx, SIM_CLOCKS_PER_BIT, PERIOD_NS)
     link = UartLink(port, answer_timeout_s=ANSWER_TIMEOUT_S, recovery_cycles=2 * SIM_TIMEOUT)
-    dut.rst.value = 1
-    await ClockCycles(dut.clk, 3)
-    dut.rst.value = 0
-    await ClockCycles(dut.clk, 3)
+    await _reset(dut)
     checks = (await bridge_checks(link, port, config, full=job["checks"] == "full")
               if job.get("checks") else None)
-    if checks is not None:
-        # The checks wrote registers and RAM words: start again from reset.
-        dut.rst.value = 1
-        await ClockCycles(dut.clk, 3)
-        dut.rst.value = 0
-        await ClockCycles(dut.clk, 3)
-    t_wall = time.perf_counter()
-    sent, received, clocks0 = link.stats.sent, link.stats.received, get_sim_time(unit="ns")
-    result = await run_job(link, config, job["const"], job["sat"], events=job["events"],
-                           decide=job.get("decide", []), poll=int(job.get("poll", 500)))
-    result["sim_seconds"] = time.perf_counter() - t_wall
-    result["sim_clocks"] = int((get_sim_time(unit="ns") - clocks0) // PERIOD_NS)
-    result["link"] = {**link.stats.as_dict(), "job_bytes": link.stats.sent - sent
-                      + link.stats.received - received}
-    result["checks"] = checks
+    results = []
+    for problem in job["problems"]:
+        await _reset(dut)  # the checks and earlier problems wrote registers and RAM words
+        t_wall, t_cpu = time.perf_counter(), time.process_time()
+        sent, received = link.stats.sent, link.stats.received
+        clocks0 = get_sim_time(unit="ns")
+        result = await run_job(link, config, problem["const"], problem["sat"],
+                               events=problem["events"], decide=problem.get("decide", []),
+                               poll=int(job.get("poll", 500)))
+        result["sim_seconds"] = time.perf_counter() - t_wall
+        result["sim_cpu_seconds"] = time.process_time() - t_cpu
+        result["sim_clocks"] = int((get_sim_time(unit="ns") - clocks0) // PERIOD_NS)
+        result["link"] = {**link.stats.as_dict(), "job_bytes": link.stats.sent - sent
+                          + link.stats.received - received}
+        result["checks"] = checks if not results else None
+        results.append(result)
     with open(os.environ["HARMONIC_RESULT"], "w") as f:
-        json.dump(result, f)
+        json.dump(results, f)
