@@ -9,6 +9,8 @@ holds the answers against the golden model (:func:`sim.hardware.runner.compare`)
 
 from __future__ import annotations
 
+import time
+
 from hdl.host import REGISTERS
 from hdl.params import HarmonicConfig
 from sim.hardware.codec import Status
@@ -50,10 +52,12 @@ async def run_job(transport, config: HarmonicConfig, const, sat, *, events=(), d
     Returns
     -------
     dict
+        ``load_seconds``, ``run_seconds``, ``readback_seconds`` (wall time of the phases),
         ``status``, ``precision``, ``cycles``, ``block_iterations``, ``sweeps``,
         ``events_applied``, ``events`` (accepted ``[cycle, kind, x, y]``), ``values``
         (decimal strings), ``flags``, ``decisions``.
     """
+    t_load = time.perf_counter()
     host = HostSession(transport, config)
     await host.identify()
     words = await transport.read_many([REGISTERS["CONFIG0"], REGISTERS["CONFIG1"]])
@@ -61,6 +65,7 @@ async def run_job(transport, config: HarmonicConfig, const, sat, *, events=(), d
         raise HardwareError(f"the design reports CONFIG0/1 = {words[0]:#010x}/{words[1]:#010x}, "
                             f"not those of {config.describe()}")
     await host.load_map(const, sat)
+    t_run = time.perf_counter()
     await host.start()
     clock = 0
     accepted = []
@@ -78,6 +83,7 @@ async def run_job(transport, config: HarmonicConfig, const, sat, *, events=(), d
         clock += EVENT_STEP
     await transport.wait(EVENT_STEP)
     status = await host.wait_done(poll)
+    t_read = time.perf_counter()
     counters = await host.counters()
     values, flags = await host.read_values(status.precision)
 
@@ -88,6 +94,8 @@ async def run_job(transport, config: HarmonicConfig, const, sat, *, events=(), d
                           "dx": d.dx, "dy": d.dy,
                           "position": [d.local_x, d.local_y, d.block, int(d.inside)]})
     return {
+        "load_seconds": t_run - t_load, "run_seconds": t_read - t_run,
+        "readback_seconds": time.perf_counter() - t_read,
         "status": status.state,
         "precision": status.precision,
         "cycles": counters.cycles,

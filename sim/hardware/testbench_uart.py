@@ -129,6 +129,8 @@ async def run_job_uart(dut):
         result = await run_job(link, config, problem["const"], problem["sat"],
                                events=problem["events"], decide=problem.get("decide", []),
                                poll=int(job.get("poll", 500)))
+        # The whole job's clocks and time (UART traffic included), so that their ratio is
+        # the simulator's speed; the phases' wall times are in the *_seconds of run_job.
         result["sim_seconds"] = time.perf_counter() - t_wall
         result["sim_cpu_seconds"] = time.process_time() - t_cpu
         result["sim_clocks"] = int((get_sim_time(unit="ns") - clocks0) // PERIOD_NS)
