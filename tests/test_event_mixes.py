@@ -99,6 +99,11 @@ def _check(case, hw, ref, diffs):
                                                           for e in case.events]
     accepted = [c for c, *_ in hw["events"]]
     assert accepted == sorted(accepted)
+    # Taken at its cycle, or before it when the run had already ended (the counter stops at
+    # the end); later only behind the event written just before it.
+    for i, (event, cycle) in enumerate(zip(case.events, accepted)):
+        if i == 0 or event.cycle > accepted[i - 1] + 16:
+            assert cycle <= event.cycle
 
 
 @pytest.mark.parametrize("seed", HW_SEEDS)

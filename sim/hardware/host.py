@@ -27,7 +27,7 @@ __all__ = ["HostSession", "Counters", "HardwareError", "EVENT_LEAD"]
 
 #: Cycles between reading the counter and an event write taking effect (two-cycle read
 #: latency of the counter's high word, then the write).
-EVENT_LEAD = 3
+EVENT_LEAD = 4
 
 
 class HardwareError(RuntimeError):
@@ -101,12 +101,11 @@ class HostSession:
         """Send an event when the cycle counter reaches ``cycle`` (at once if the run has
         ended, or the counter is past it). The hardware's ``EVENT_CYCLE`` says when it took
         the event: the golden model replays it there."""
-        while True:
-            status, now = await self.clock()
-            # The write lands a few cycles after the counter was read.
-            left = cycle - now - EVENT_LEAD
-            if status.done or left <= 0:
-                break
+        status, now = await self.clock()
+        # The write lands EVENT_LEAD cycles after the counter was read; the wait is exact in
+        # cycles, so reading the counter again would only make the event late.
+        left = cycle - now - EVENT_LEAD
+        if not status.done and left > 0:
             await self.bus.wait(left)
         await self.event(kind, x, y)
 
