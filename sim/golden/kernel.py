@@ -262,9 +262,11 @@ def _masks(const, sat, r0, c0, keep, goal):  # pragma: no cover - compiled
     """All-ones words where the block's nodes (from ``r0, c0``) are free / goals."""
     rows, cols = keep.shape
     for i in range(rows):
+        c, s = const[r0 + i, c0:c0 + cols], sat[r0 + i, c0:c0 + cols]
+        kp, gl = keep[i], goal[i]
         for j in range(cols):
-            keep[i, j] = _ZERO if const[r0 + i, c0 + j] else _ALL
-            goal[i, j] = _ALL if sat[r0 + i, c0 + j] else _ZERO
+            kp[j] = _ZERO if c[j] else _ALL
+            gl[j] = _ALL if s[j] else _ZERO
 
 
 @numba.njit(cache=True, nogil=True)
