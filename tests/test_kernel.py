@@ -266,6 +266,7 @@ def test_paper_array_agrees(precision):
     for name in ("numba", "numpy"):
         model = golden.GoldenModel(cfg, problem, kernel=name, max_sweeps=60)
         model._clear()
+        model._visit_stuck = 0
         for _ in range(60):  # a few sweeps of the real run: enough to reach every digit
             model._visit(0)
         runs.append((model.values, model.block_iterations, model.cycles))
