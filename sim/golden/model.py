@@ -12,6 +12,7 @@ call of the update kernel (:mod:`sim.golden.kernel`: compiled, or the numpy refe
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
@@ -140,6 +141,7 @@ class Result:
     stuck: int
     values: np.ndarray  # digits at `precision`, environment shape
     events_applied: int = 0
+    events_held: int = 0  # events that waited in a held FIFO before being applied
 
     def ints(self) -> np.ndarray:
         return bignum.to_ints(self.values)
@@ -156,6 +158,14 @@ class GoldenModel:
         In acceptance order (non-decreasing ``cycle``).
     on_visit : callable, optional
         Called after every block visit with ``(model, block, iterations, changed)``.
+    on_boundary : callable, optional
+        Called with the model before the events are looked at at every block boundary (a
+        robot controller adds the events it sends by then, :meth:`add_event`).
+    on_pass : callable, optional
+        Called at the start of every iteration of a block visit with ``(model, block,
+        padded, cycle)``: the block's values with its border ring as that iteration reads
+        them, and the cycle counter in the pass's first cycle (the decision module reads
+        the robot's window from this pass).
     progress : callable, optional
         Called after every sweep with the model.
     max_sweeps : int, optional
@@ -167,6 +177,7 @@ class GoldenModel:
 
     def __init__(self, config: HarmonicConfig, problem: Problem, events: Iterable[Event] = (),
                  *, on_visit: Callable | None = None, progress: Callable | None = None,
+                 on_boundary: Callable | None = None, on_pass: Callable | None = None,
                  max_sweeps: int = 10_000_000, kernel: str | None = None):
         self.config = config
         self.kernel = kernels.get(kernel)
@@ -178,12 +189,15 @@ class GoldenModel:
                 raise ValueError(f"event {e.kind} at {e.x},{e.y} is outside the environment")
         self._next_event = 0
         self.on_visit = on_visit
+        self.on_boundary = on_boundary
+        self.on_pass = on_pass
         self.progress = progress
         self.max_sweeps = max_sweeps
         self.cycles = 0
         self.sweeps = 0
         self.block_iterations = 0
         self.events_applied = 0
+        self.events_held = 0
         self.level = 0
         self.precision = config.schedule[0]
         self.rising = True
@@ -227,9 +241,25 @@ class GoldenModel:
         bi, bj = divmod(block, c.blocks[1])
         return bi, bj, slice(bi * c.rows, (bi + 1) * c.rows), slice(bj * c.cols, (bj + 1) * c.cols)
 
+    def padded_block(self, block: int) -> np.ndarray:
+        """Digits of ``block``'s values inside the ring of its border storage, as stored:
+        what a pass over the block reads (corners 0)."""
+        c = self.config
+        bi, bj, rs, cs = self._block_slices(block)
+        L = self.values.shape[0]
+        padded = np.zeros((L, c.rows + 2, c.cols + 2), dtype=np.uint64)
+        padded[:, 0, 1:-1] = self.north[:, bi, bj]
+        padded[:, -1, 1:-1] = self.south[:, bi, bj]
+        padded[:, 1:-1, 0] = self.west[:, bi, bj]
+        padded[:, 1:-1, -1] = self.east[:, bi, bj]
+        padded[:, 1:-1, 1:-1] = self.values[:, rs, cs]
+        return padded
+
     def _visit(self, block: int) -> bool:
         c, p = self.config, self.precision
         bi, bj, _, _ = self._block_slices(block)
+        if self.on_pass is not None:
+            return self._visit_by_pass(block)
         # A sweep's stuck count is read only when no block changed in it (_converge), so a
         # visit that changes skips the stuck test (its count comes back as None).
         iterations, first_changed, n_stuck = self.kernel.visit(
@@ -240,6 +270,32 @@ class GoldenModel:
         self.cycles += c.visit_cycles(p, iterations)
         if self.on_visit is not None:
             self.on_visit(self, block, iterations, first_changed)
+        return first_changed
+
+    def _visit_by_pass(self, block: int) -> bool:
+        """A visit one iteration at a time, ``on_pass`` told at each pass's first cycle.
+
+        One-iteration kernel visits in a row are the same visit: each reads the block's own
+        border ring (which only the other blocks write) and the values the last one left.
+        """
+        c, p = self.config, self.precision
+        bi, bj, _, _ = self._block_slices(block)
+        first_changed = False
+        for it in range(c.iters):
+            self.on_pass(self, block, self.padded_block(block),
+                         self.cycles + c.BLOCK_ENTER_CYCLES + it * c.iteration_cycles(p))
+            _, changed, n_stuck = self.kernel.visit(
+                self.values, self.north, self.south, self.west, self.east, self.const,
+                self.sat, bi, bj, c.array, 1, p, stuck_when_changed=False)
+            if it == 0:
+                first_changed = changed
+                self._visit_stuck += n_stuck or 0
+            if not changed:
+                break
+        self.block_iterations += it + 1
+        self.cycles += c.visit_cycles(p, it + 1)
+        if self.on_visit is not None:
+            self.on_visit(self, block, it + 1, first_changed)
         return first_changed
 
     # -- events -------------------------------------------------------------------------------
@@ -281,6 +337,7 @@ class GoldenModel:
                 self._apply(e)
                 continue
             self.cycles += self.config.HOLD_CYCLES
+            self.events_held += 1
             if e.raising:
                 self.held_raise.append(e)
             else:
@@ -293,6 +350,8 @@ class GoldenModel:
             self.sweep_changed = False
             self._visit_stuck = 0
             for b in range(c.n_blocks):
+                if self.on_boundary is not None:
+                    self.on_boundary(self)
                 self._boundary()
                 if self._visit(b):
                     self.sweep_changed = True
@@ -340,18 +399,49 @@ class GoldenModel:
                 continue
             return "incomplete"
 
+    def add_event(self, e: Event) -> None:
+        """Queue an event the host sends while the model runs (a robot's discovery).
+
+        ``e.cycle`` is the counter value at which the design accepts it; it must not be
+        earlier than the events already looked at. Events with the same cycle keep the order
+        they were added in (the design's FIFO order).
+        """
+        if not (0 <= e.x < self.const.shape[1] and 0 <= e.y < self.const.shape[0]):
+            raise ValueError(f"event {e.kind} at {e.x},{e.y} is outside the environment")
+        cycles = [q.cycle for q in self.events]
+        self.events.insert(bisect.bisect_right(cycles, e.cycle, lo=self._next_event), e)
+
+    @property
+    def pending(self) -> int:
+        """Events queued and not yet looked at."""
+        return len(self.events) - self._next_event
+
+    def start(self) -> str:
+        """The start command: clear pass, then run until the run ends (complete or
+        incomplete); events due on the way are applied or held."""
+        self._clear()
+        self.cycles += self.config.LEVEL_CYCLES
+        return self._settle()
+
+    def resume(self) -> str:
+        """When the run has ended: the next queued event restarts it at the current
+        precision, rising or falling by the event's kind (the counters went on from where
+        they stopped); returns the new end status."""
+        e = self.events[self._next_event]
+        self._next_event += 1
+        self.rising = e.raising
+        self._apply(e)
+        return self._settle()
+
+    def result(self, status: str) -> Result:
+        """The counters and values now, with the end ``status``."""
+        return Result(status, self.precision, self.sweeps, self.block_iterations, self.cycles,
+                      self.stuck, self.values, self.events_applied, self.events_held)
+
     def run(self) -> Result:
         """Run to the end, then replay the events that arrive after it ended."""
-        c = self.config
-        self._clear()
-        self.cycles += c.LEVEL_CYCLES
-        status = self._settle()
-        while self._next_event < len(self.events):
+        status = self.start()
+        while self.pending:
             # Idle: the counters stop; the next event restarts the run at this precision.
-            e = self.events[self._next_event]
-            self._next_event += 1
-            self.rising = e.raising
-            self._apply(e)
-            status = self._settle()
-        return Result(status, self.precision, self.sweeps, self.block_iterations, self.cycles,
-                      self.stuck, self.values, self.events_applied)
+            status = self.resume()
+        return self.result(status)
