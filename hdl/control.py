@@ -112,6 +112,9 @@ class Control(wiring.Component):
         Current precision and level index.
     cycles, block_iterations, sweeps, events : Out
         Counters (:data:`COUNTER_WIDTHS`).
+    pass_cut : Out(1)
+        The speculative pass that follows a visit's last iteration is cut here (its
+        decision, if one started, is not a decision of the block).
     pass_start : Out(1)
         Cycle 0 of an iteration (or read-only pass) of block ``block_row/col``.
     stopped : Out(1)
@@ -153,6 +156,7 @@ class Control(wiring.Component):
             "sweeps": Out(COUNTER_WIDTHS["sweeps"]),
             "events": Out(COUNTER_WIDTHS["events"]),
             "pass_start": Out(1),
+            "pass_cut": Out(1),
             "stopped": Out(1),
             "levels": Out(config.precision_width).array(MAX_LEVELS),
             "n_levels": Out(range(MAX_LEVELS + 1)),
@@ -171,6 +175,7 @@ class Control(wiring.Component):
                                               ControlBus(c).flatten(pre)):
             m.d.sync += out.eq(value)
         pass_start = Signal()
+        pass_cut = Signal()
         pw, wpb = c.precision_width, c.words_per_block
 
         # -- schedule register file ------------------------------------------------------
@@ -240,6 +245,7 @@ class Control(wiring.Component):
             self.border_clear.eq(clearing),
             self.border_write.eq(~reading),
             self.pass_start.eq(pass_start),
+            self.pass_cut.eq(pass_cut),
         ]
 
         counting = Signal()                      # this cycle counts in `cycles`
@@ -379,6 +385,7 @@ class Control(wiring.Component):
                         with m.If(self.changed):
                             m.d.sync += sweep_changed.eq(1)
                     with m.If(~self.changed | (its == c.iters)):
+                        m.d.comb += pass_cut.eq(1)
                         with m.If(last_block):
                             m.next = "SWEEP_END"
                         with m.Else():

@@ -201,9 +201,25 @@ class HarmonicTop(wiring.Component):
         m.d.sync += here.eq(rp_inside & (rp_block == ctl.block))
         start = Signal(WINDOW_LATENCY)
         m.d.sync += start.eq(Cat(ctl.pass_start & here, start[:-1]))
+        # A pass cut after a visit's last iteration (its speculative start, hdl/control.py)
+        # gives no decision: its cut, delayed like its start, marks the decision in flight,
+        # and only unmarked ones are kept for the host.
+        cut = Signal(WINDOW_LATENCY)
+        m.d.sync += cut.eq(Cat(ctl.pass_cut, cut[:-1]))
+        spoilt = Signal()
+        with m.If(decision.start):
+            m.d.sync += spoilt.eq(0)
+        with m.If(cut[-1]):
+            m.d.sync += spoilt.eq(1)
+        keep = Signal()
+        m.d.comb += keep.eq(decision.done & ~spoilt & ~cut[-1])
+        dir_valid, dir_triangle = Signal(), Signal.like(decision.triangle)
+        dir_dx, dir_dy = Signal.like(decision.dx), Signal.like(decision.dy)
         decisions = Signal(8)
-        with m.If(decision.done):
-            m.d.sync += decisions.eq(decisions + 1)
+        with m.If(keep):
+            m.d.sync += [decisions.eq(decisions + 1), dir_valid.eq(decision.valid),
+                         dir_triangle.eq(decision.triangle), dir_dx.eq(decision.dx),
+                         dir_dy.eq(decision.dy)]
         # The decision cycle of a visit's last iteration also raises pass_start (a next
         # iteration starts there speculatively); only a pass that goes on is read, so the
         # robot never gets a decision made of the streams that follow the visit.
@@ -214,10 +230,10 @@ class HarmonicTop(wiring.Component):
             decision.precision.eq(ctl.precision),
             decision.h.eq(window.h), decision.e.eq(window.e), decision.n.eq(window.n),
             decision.w.eq(window.w), decision.s.eq(window.s),
-            host.dir_valid.eq(decision.valid),
-            host.dir_triangle.eq(decision.triangle),
-            host.dir_dx.eq(decision.dx),
-            host.dir_dy.eq(decision.dy),
+            host.dir_valid.eq(dir_valid),
+            host.dir_triangle.eq(dir_triangle),
+            host.dir_dx.eq(dir_dx),
+            host.dir_dy.eq(dir_dy),
             host.decisions.eq(decisions),
             host.pos_block.eq(robot_pos.block),
             host.pos_x.eq(robot_pos.local_x),
