@@ -1,4 +1,5 @@
-"""The ``harmonic`` command line: ``plan``, ``precision``, ``generate``, ``simulate``, ``report``.
+"""The ``harmonic`` command line: ``plan``, ``precision``, ``generate``, ``simulate``, ``run``,
+``build``, ``board run``, ``report``.
 
 Bad input gets one line on stderr and exit status 2, and nothing is written to ``--out``.
 """
@@ -10,8 +11,9 @@ import json
 import sys
 from pathlib import Path
 
-from gen import generate, simulate
-from gen.options import (Staging, Progress, UsageError, add_config_args, add_map_args, choose,
+from gen import board, generate, run, simulate
+from gen.options import (Staging, Progress, UsageError, add_config_args, add_events_arg,
+                         add_map_args, choose,
                          config_from_args, describe_window, load_map_input, show_probe,
                          world_values)
 from gen.synth import SynthError
@@ -56,7 +58,8 @@ def cmd_plan(args) -> int:
 
     try:
         result = plan(config, grid, runs, map_name=str(args.map), progress=progress,
-                      on_run=on_run, window=inp.window, auto=choice.as_dict())
+                      on_run=on_run, window=inp.window, auto=choice.as_dict(),
+                      events=inp.events)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     with staging as tmp:
@@ -125,6 +128,7 @@ def _parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="run the golden model on a map and draw trajectories")
     add_map_args(plan)
+    add_events_arg(plan)
     plan.add_argument("--spread", type=int, default=0, metavar="N",
                       help="add about N x N equally spread starts, on cells a goal reaches")
     add_config_args(plan)
@@ -152,11 +156,28 @@ def _parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run the generated design in cocotb on a map")
     add_map_args(sim, scenarios=False)
+    add_events_arg(sim)
     add_config_args(sim)
-    sim.add_argument("--sim", default="icarus", help="icarus or verilator")
+    simulate.add_simulator_args(sim)
+    sim.add_argument("--link", default="bus",
+                     help="bus (driven directly) or uart (through the UART bridge)")
     sim.add_argument("--out", required=True, metavar="DIR")
     sim.add_argument("-q", "--quiet", action="store_true")
     sim.set_defaults(func=cmd_simulate)
+
+    run.add_run_parser(sub)
+
+    build = sub.add_parser("build", help="bitstream of the design for a board (PyPI tools)")
+    board.add_build_args(build)
+    build.set_defaults(func=board.cmd_build)
+
+    brd = sub.add_parser("board", help="run a job on a board")
+    brd_sub = brd.add_subparsers(dest="board_command", required=True)
+    brun = brd_sub.add_parser("run", help="the simulate job against a board on a serial port")
+    add_map_args(brun, scenarios=False)
+    add_events_arg(brun)
+    board.add_run_args(brun)
+    brun.set_defaults(func=board.cmd_board_run)
 
     rep = sub.add_parser("report", help="rerun the paper's experiments into DIR/report.md")
     rep.add_argument("--out", required=True, metavar="DIR")
