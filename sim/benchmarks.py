@@ -467,11 +467,12 @@ def schedule_work() -> list[dict]:
 
 
 #: Simulator speed: (simulator, configuration, cycles run). The small array is the demo's
-#: design, the large one the paper's; the cycles keep each measurement to a minute or two.
+#: design (same build as ``make demo``), the large one the paper's; the cycles keep each
+#: measurement to a few minutes on a loaded 2-core machine.
 SIMULATOR_RUNS = (
-    ("verilator", HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=96), 400_000),
-    ("verilator", HarmonicConfig(blocks=(2, 2)), 40_000),
-    ("icarus", HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=96), 4_000),
+    ("verilator", HarmonicConfig(array=(12, 18), blocks=(3, 2), pmax=96), 200_000),
+    ("verilator", HarmonicConfig(blocks=(2, 2)), 20_000),
+    ("icarus", HarmonicConfig(array=(12, 18), blocks=(3, 2), pmax=96), 4_000),
     ("icarus", HarmonicConfig(blocks=(2, 2)), 400),
 )
 
