@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from cocotb_tools.runner import get_runner
 
-from hdl.emit import design_verilog
+from hdl.emit import design_verilog, linked_verilog
 from hdl.params import HarmonicConfig
 from sim import golden
 from sim.golden import bignum
@@ -33,7 +33,7 @@ from sim.golden.decision import decide
 
 __all__ = ["SIMULATORS", "ICARUS_ARGS", "SimulationError", "Build", "Problem", "cache_dir",
            "simulator_env", "default_simulator", "build", "run_hardware", "run_problems",
-           "golden_replay", "compare", "compare_decisions"]
+           "golden_replay", "compare", "compare_decisions", "LINKS"]
 
 SIMULATORS = ("icarus", "verilator")
 #: Icarus build arguments: cocotb compiles with -g2012, under which Icarus 11 initialises the
@@ -41,6 +41,10 @@ SIMULATORS = ("icarus", "verilator")
 #: an input changes; -g2005 (the last flag wins) restores the evaluation at time 0.
 ICARUS_ARGS = ["-g2005"]
 ROOT = Path(__file__).resolve().parents[2]
+#: Host links: the toplevel and the cocotb bench of each (``--link``). The UART link runs on
+#: Icarus (Verilator's port file, VERILATOR_VLT, makes only ``top``'s ports public).
+LINKS = {"bus": ("top", "sim.hardware.testbench_top"),
+         "uart": ("uart_top", "sim.hardware.testbench_uart")}
 #: Verilator configuration of the build: public ports of top only, the cluster as hier_block.
 VERILATOR_VLT = Path(__file__).with_name("verilator_top.vlt")
 VERILATOR_HIER_VLT = Path(__file__).with_name("verilator_hier.vlt")
@@ -135,10 +139,17 @@ class Build:
     made_now: bool
 
 
-def build(config: HarmonicConfig, sim: str, *, waves: bool = False, quiet: bool = True) -> Build:
+def build(config: HarmonicConfig, sim: str, *, waves: bool = False, quiet: bool = True,
+          link: str = "bus") -> Build:
     """The simulator build of ``config``'s design, made once and cached (``cache_dir``)."""
+    if link not in LINKS:
+        raise SimulationError(f"unknown link {link!r}; choose {' or '.join(LINKS)}")
+    if link != "bus" and sim != "icarus":
+        raise SimulationError(f"the {link} link runs on icarus, not {sim}")
     env = simulator_env(sim)
-    text = design_verilog(config, "top")
+    toplevel = LINKS[link][0]
+    text = (design_verilog(config, toplevel) if link == "bus"
+            else linked_verilog(config, toplevel))
     args = _build_args(sim, waves, config.n_clusters)
     tag = f"{sim}-fst" if waves else sim
     path = cache_dir() / f"{tag}-{_design_key(text, args)}"
@@ -150,7 +161,7 @@ def build(config: HarmonicConfig, sim: str, *, waves: bool = False, quiet: bool 
         with open(path / "build.lock", "w") as lock:
             fcntl.flock(lock, fcntl.LOCK_EX)
             if not stamp.exists():
-                _build_locked(text, sim, env, args, quiet, path, stamp)
+                _build_locked(text, sim, env, args, quiet, path, stamp, toplevel)
                 made = True
     return Build(path, json.loads(stamp.read_text())["seconds"], made)
 
@@ -193,7 +204,7 @@ def _keep_runtime(args: list[str], path: Path) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _build_locked(text, sim, env, args, quiet, path, stamp):
+def _build_locked(text, sim, env, args, quiet, path, stamp, toplevel="top"):
     t0 = time.perf_counter()
     (path / "top.v").write_text(text)
     reused = sim == "verilator" and (_runtime_dir(args) / "done").exists()
@@ -207,7 +218,7 @@ def _build_locked(text, sim, env, args, quiet, path, stamp):
     os.environ.update(env)
     try:
         runner = get_runner(sim)
-        runner.build(sources=sources, hdl_toplevel="top", build_dir=path, always=True,
+        runner.build(sources=sources, hdl_toplevel=toplevel, build_dir=path, always=True,
                      log_file=path / "build.log", timescale=("1ns", "1ps"), build_args=args)
     except (SystemExit, Exception) as exc:  # the runner exits on a failed build
         raise SimulationError(f"{sim} build failed ({exc}); see {path / 'build.log'}") from None
@@ -256,15 +267,18 @@ class Problem:
 
 def run_hardware(config: HarmonicConfig, const: np.ndarray, sat: np.ndarray, *,
                  events=(), decide=(), sim: str | None = None, quiet: bool = True,
-                 waves: str | os.PathLike | None = None) -> dict:
+                 waves: str | os.PathLike | None = None, link: str = "bus",
+                 bench: dict | None = None) -> dict:
     """Run the design on one problem in cocotb and return what the bench read back
     (:func:`run_problems` with one :class:`Problem`)."""
     problem = Problem(const, sat, tuple(events), tuple(decide))
-    return run_problems(config, [problem], sim=sim, quiet=quiet, waves=waves)[0]
+    return run_problems(config, [problem], sim=sim, quiet=quiet, waves=waves, link=link,
+                        bench=bench)[0]
 
 
 def run_problems(config: HarmonicConfig, problems, *, sim: str | None = None,
-                 quiet: bool = True, waves: str | os.PathLike | None = None) -> list[dict]:
+                 quiet: bool = True, waves: str | os.PathLike | None = None,
+                 link: str = "bus", bench: dict | None = None) -> list[dict]:
     """Run the design on several problems in one simulator process (one build, one start).
 
     Parameters
@@ -275,6 +289,10 @@ def run_problems(config: HarmonicConfig, problems, *, sim: str | None = None,
         ``icarus`` or ``verilator``; default :func:`default_simulator`.
     waves : path, optional
         Write an FST waveform of the whole session there (a build with tracing).
+    link : ``"bus"`` or ``"uart"``
+        The host bus driven directly, or through the UART bridge (:data:`LINKS`).
+    bench : dict, optional
+        More job keys for the bench (``testbench_uart``: ``checks``).
 
     Returns
     -------
@@ -285,19 +303,20 @@ def run_problems(config: HarmonicConfig, problems, *, sim: str | None = None,
         and the build's ``build_seconds`` (0 when it came from the cache) and
         ``build_cached``.
     """
-    sim = sim or default_simulator()
+    sim = sim or ("icarus" if link == "uart" else default_simulator())
+    made = build(config, sim, waves=waves is not None, quiet=quiet, link=link)
     env = simulator_env(sim)
-    made = build(config, sim, waves=waves is not None, quiet=quiet)
     work = Path(tempfile.mkdtemp(prefix="run-", dir=made.path))
     # The run's folder is removed after a success, kept after a failure (its logs are named).
-    job = {"config": config.as_dict(), "problems": [p.job() for p in problems]}
+    job = {"config": config.as_dict(), "problems": [p.job() for p in problems],
+           **(bench or {})}
     (work / "job.json").write_text(json.dumps(job))
     run_env = dict(os.environ, **env, HARMONIC_JOB=str(work / "job.json"),
                    HARMONIC_RESULT=str(work / "result.json"),
                    PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
                    COCOTB_RESULTS_FILE=str(work / "results.xml"))
     code = _run_test(sim, made.path, work, run_env,
-                     None if waves is None else Path(waves).resolve())
+                     None if waves is None else Path(waves).resolve(), *LINKS[link])
     failures = _failures(work / "results.xml")
     if code != 0 or failures or not (work / "result.json").exists():
         raise SimulationError(f"{sim} simulation failed: {failures or 'no result'}; "
@@ -318,7 +337,8 @@ def run_problems(config: HarmonicConfig, problems, *, sim: str | None = None,
     return results
 
 
-def _run_test(sim, build_dir, work, env, waves) -> int:
+def _run_test(sim, build_dir, work, env, waves, toplevel="top",
+              module="sim.hardware.testbench_top") -> int:
     """Run the cocotb bench in a child process (a simulator may only start once per process)."""
     # waves=True makes the runner pass --trace (Verilator) or -fst (Icarus) to the simulator.
     if waves is None:
@@ -330,7 +350,7 @@ def _run_test(sim, build_dir, work, env, waves) -> int:
     code = (
         "from cocotb_tools.runner import get_runner\n"
         f"r = get_runner({sim!r})\n"
-        f"r.test(test_module='sim.hardware.testbench_top', hdl_toplevel='top', "
+        f"r.test(test_module={module!r}, hdl_toplevel={toplevel!r}, "
         f"hdl_toplevel_lang='verilog', build_dir={str(build_dir)!r}, test_dir={str(work)!r}, "
         f"results_xml={str(work / 'results.xml')!r}, timescale=('1ns', '1ps'), "
         f"log_file={str(work / 'sim.log')!r}, **{args!r})\n")
