@@ -16,7 +16,7 @@ from hdl.params import HarmonicConfig
 from sim.hardware.codec import Status
 from sim.hardware.host import HardwareError, HostSession
 
-__all__ = ["run_job", "config_words"]
+__all__ = ["run_job", "config_words", "read_decisions", "run_record"]
 
 #: Clocks between an event write and the read of its acceptance (the host bus's read latency
 #: plus margin), and the clocks the job counts for that exchange.
@@ -87,15 +87,29 @@ async def run_job(transport, config: HarmonicConfig, const, sat, *, events=(), d
     counters = await host.counters()
     values, flags = await host.read_values(status.precision)
 
+    decisions = await read_decisions(host, decide)
+    return {
+        "load_seconds": t_run - t_load, "run_seconds": t_read - t_run,
+        "readback_seconds": time.perf_counter() - t_read,
+        **run_record(status, counters, accepted, values, flags, decisions),
+    }
+
+
+async def read_decisions(host: HostSession, decide) -> list[dict]:
+    """The decision and position outputs at every ``(x, y)`` of ``decide``, as the runner
+    compares them with the golden model."""
     decisions = []
     for x, y in decide:
         d = await host.decide(x, y)
         decisions.append({"x": x, "y": y, "valid": int(d.valid), "triangle": d.triangle,
                           "dx": d.dx, "dy": d.dy,
                           "position": [d.local_x, d.local_y, d.block, int(d.inside)]})
+    return decisions
+
+
+def run_record(status: Status, counters, accepted, values, flags, decisions) -> dict:
+    """What a host job read back, in the keys ``sim.hardware.runner.compare`` reads."""
     return {
-        "load_seconds": t_run - t_load, "run_seconds": t_read - t_run,
-        "readback_seconds": time.perf_counter() - t_read,
         "status": status.state,
         "precision": status.precision,
         "cycles": counters.cycles,

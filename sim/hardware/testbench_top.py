@@ -34,6 +34,7 @@ from hdl.host import REGISTERS
 from hdl.params import HarmonicConfig
 from sim.hardware.codec import Status
 from sim.hardware.host import HostSession
+from sim.hardware.job import read_decisions, run_record
 
 
 #: Clock period of the bench (ns); the cycle counts do not depend on it.
@@ -147,25 +148,11 @@ async def _run_problem(dut, bus: CocotbBus, host: HostSession, problem: dict) ->
         values, flags = np.zeros((0, 0), dtype=object), np.zeros((0, 0), dtype=bool)
     else:
         values, flags = await host.read_values(status.precision)
-    decisions = []
-    for x, y in problem.get("decide", []):
-        d = await host.decide(x, y)
-        decisions.append({"x": x, "y": y, "valid": int(d.valid), "triangle": d.triangle,
-                          "dx": d.dx, "dy": d.dy,
-                          "position": [d.local_x, d.local_y, d.block, int(d.inside)]})
+    decisions = await read_decisions(host, problem.get("decide", []))
     t_end = time.perf_counter()
     dut._log.info("values and %d decisions read back (%.1f s)", len(decisions), t_end - t_read)
     return {
-        "status": status.state,
-        "precision": status.precision,
-        "cycles": counters.cycles,
-        "block_iterations": counters.block_iterations,
-        "sweeps": counters.sweeps,
-        "events_applied": counters.events,
-        "events": accepted,
-        "values": [[str(v) for v in row] for row in values],
-        "flags": flags.astype(int).tolist(),
-        "decisions": decisions,
+        **run_record(status, counters, accepted, values, flags, decisions),
         # The run (start to the end seen by the host) apart from the bus transfers around it.
         "sim_seconds": t_read - t_run,
         "sim_clocks": clocks_read - clocks_run,
