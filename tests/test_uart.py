@@ -196,9 +196,10 @@ def test_frame_bytes_match_the_frames(op, count):
 
 def test_traffic_of_a_small_design():
     t = traffic(CONFIG, CONFIG.pmax)
-    # Two map words (flag, Sat) per cluster and block, one command each (flag first, so not
-    # consecutive); the values and flags of the two blocks of the one cluster are the 18
+    # Two map words (Sat, flag) per cluster and block at consecutive addresses: one command
+    # per cluster and block; the values and flags of the two blocks of the one cluster are the 18
     # consecutive words 0 .. 17: one read command.
-    assert t["load"]["commands"] == 2 * CONFIG.n_blocks * CONFIG.n_clusters == 4
+    assert t["load"]["commands"] == CONFIG.n_blocks * CONFIG.n_clusters == 2
+    assert t["load"]["words"] == 2 * CONFIG.n_blocks * CONFIG.n_clusters
     assert t["read_values"]["commands"] == 1
     assert t["read_values"]["words"] == (CONFIG.pmax + 1) * CONFIG.n_blocks * CONFIG.n_clusters

@@ -111,8 +111,9 @@ def _block_slices(config: HarmonicConfig, block: int):
 
 
 def load_items(config: HarmonicConfig, const, sat):
-    """(address, data) host-bus writes loading a map: flag and Sat words of every cluster of
-    every block (the clear pass writes the value words)."""
+    """(address, data) host-bus writes loading a map: Sat and flag words of every cluster of
+    every block (the clear pass writes the value words), in rising address order so that
+    each pair is one run of consecutive addresses (one burst on the UART link)."""
     const, sat = np.asarray(const, dtype=bool), np.asarray(sat, dtype=bool)
     items = []
     for b in range(config.n_blocks):
@@ -120,7 +121,7 @@ def load_items(config: HarmonicConfig, const, sat):
         base = config.block_base(b)
         words = block_words(config, None, const[rs, cs], 0, sat=sat[rs, cs])
         for k in range(config.n_clusters):
-            for offset in (config.flag_address, config.sat_address):
+            for offset in sorted((config.sat_address, config.flag_address)):
                 items.append((ram_address(config, k, base + offset), words[k][offset]))
     return items
 
