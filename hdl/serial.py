@@ -1,11 +1,14 @@
 """LSB-first bit-serial arithmetic of the node module.
 
-Two operators, each given twice:
+Two operators:
 
-- as a *builder function* (:func:`serial_add4`, :func:`serial_greater`) that adds its
-  flip-flops to the caller's :class:`~amaranth.hdl.Module` and returns the result signal;
-- as a :class:`~amaranth.lib.wiring.Component` (:class:`SerialAdder4`, :class:`SerialGreater`)
-  that wraps the builder, for unit tests and for reuse elsewhere (border nodes, decision).
+- the four-input adder, as a *builder function* (:func:`serial_add4`,
+  :func:`serial_add4_parts`) that adds its flip-flops to the caller's
+  :class:`~amaranth.hdl.Module` and returns the sum bit, and as a
+  :class:`~amaranth.lib.wiring.Component` (:class:`SerialAdder4`) for unit tests and for
+  reuse elsewhere (border nodes, decision);
+- the stuck test's equality flag, :class:`SerialAllEqual` ("all four neighbour streams
+  equal the node's"), fed from the adder's first full adder.
 
 The adder's three full adders are :class:`FullAdder` submodules, so each is a Verilog module
 of its own. That is a hand mapping for Yosys: with the hierarchy kept, ABC maps every module
@@ -17,7 +20,7 @@ LUT4 and 44 MUXF instead of 11 LUT4). The whole design writes the cluster module
 
 Both operators take one bit of each operand per clock cycle, least significant bit first, and
 expect their inputs to be 0 outside a word (the senders gate their bits), which is what makes
-the adder's carry empty itself and the comparator hold its result between words.
+the adder's carry empty itself and the equality flag hold its result between words.
 """
 
 
@@ -25,8 +28,7 @@ from amaranth.hdl import Module, Signal, Value
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-__all__ = ["FullAdder", "serial_add4", "serial_add4_parts", "SerialAllEqual", "serial_greater",
-           "SerialAdder4", "SerialGreater"]
+__all__ = ["FullAdder", "serial_add4", "serial_add4_parts", "SerialAllEqual", "SerialAdder4"]
 
 
 def _maj(x, y, z):
@@ -166,36 +168,6 @@ class SerialAllEqual(wiring.Component):
         return m
 
 
-def serial_greater(m: Module, x, y, first, *, domain: str = "sync", name: str = "gt") -> Signal:
-    """LSB-first "x > y" comparator: one register, ``gt <- (x & ~y) | (~(x ^ y) & gt)``.
-
-    A more significant differing bit arrives later and overrides what lower bits decided, so
-    after the last bit ``gt`` tells whether ``x > y``. ``first`` marks bit 0 of a new pair of
-    words and discards the previous result. Between words both inputs are 0 and ``gt`` holds.
-
-    Parameters
-    ----------
-    m : Module
-        Module that receives the logic.
-    x, y : Value
-        One-bit operands, LSB first.
-    first : Value
-        High in the cycle of bit 0.
-    domain : str
-        Clock domain of the register.
-    name : str
-        Name of the register.
-
-    Returns
-    -------
-    Signal
-        The registered result: ``x > y`` over the bits seen so far (up to the previous cycle).
-    """
-    gt = Signal(name=name)
-    m.d[domain] += gt.eq((x & ~y) | (~(x ^ y) & gt & ~first))
-    return gt
-
-
 class SerialAdder4(wiring.Component):
     """Component form of :func:`serial_add4`.
 
@@ -216,28 +188,4 @@ class SerialAdder4(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         m.d.comb += self.s.eq(serial_add4(m, self.a, self.b, self.c, self.d))
-        return m
-
-
-class SerialGreater(wiring.Component):
-    """Component form of :func:`serial_greater`.
-
-    Members
-    -------
-    x, y : In(1)
-        Operand bits, LSB first, 0 outside a word.
-    first : In(1)
-        High with bit 0 of a new pair of words.
-    gt : Out(1)
-        Registered ``x > y`` over the bits seen so far.
-    """
-
-    x: In(1)
-    y: In(1)
-    first: In(1)
-    gt: Out(1)
-
-    def elaborate(self, platform):
-        m = Module()
-        m.d.comb += self.gt.eq(serial_greater(m, self.x, self.y, self.first))
         return m
