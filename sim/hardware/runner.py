@@ -48,8 +48,13 @@ LINKS = {"bus": ("top", "sim.hardware.testbench_top"),
 #: Verilator configuration of the build: public ports of top only, the cluster as hier_block.
 VERILATOR_VLT = Path(__file__).with_name("verilator_top.vlt")
 VERILATOR_HIER_VLT = Path(__file__).with_name("verilator_hier.vlt")
-#: Designs with more clusters than this are built with --hierarchical (see _build_args).
+VERILATOR_CLUSTER_VLT = Path(__file__).with_name("verilator_cluster.vlt")
+#: Designs with more clusters than this get the large-design build (see _build_args).
 HIER_CLUSTERS = 32
+#: Verilator builds of a design: ``flat`` (every instance specialised), ``cluster`` (the
+#: cluster one non-inlined class), ``hier`` (the cluster a --hierarchical block). The
+#: environment variable ``HARMONIC_VERILATOR`` picks one for every size (benchmarks).
+VERILATOR_MODES = ("flat", "cluster", "hier")
 #: Icarus waveforms: a second root module (plain Verilog-2005, since -g2005 rules out the
 #: SystemVerilog ``string`` of cocotb's own dump module) that dumps ``top`` into the file named
 #: by a plusarg.
@@ -103,16 +108,29 @@ def default_simulator() -> str:
     return "verilator" if (root / "bin").is_dir() else "icarus"
 
 
+def verilator_mode(n_clusters: int) -> str:
+    """The Verilator build of a design with ``n_clusters`` (:data:`VERILATOR_MODES`)."""
+    mode = os.environ.get("HARMONIC_VERILATOR")
+    if mode is not None:
+        if mode not in VERILATOR_MODES:
+            raise SimulationError(f"HARMONIC_VERILATOR={mode!r}: choose "
+                                  f"{', '.join(VERILATOR_MODES)}")
+        return mode
+    return "cluster" if n_clusters > HIER_CLUSTERS else "flat"
+
+
 def _build_args(sim: str, waves: bool, n_clusters: int) -> list[str]:
     """Simulator build arguments (part of the cache key, so a change of flags rebuilds)."""
     if sim == "icarus":
         return ICARUS_ARGS + (["-s", WAVES_MODULE] if waves else [])
+    mode = verilator_mode(n_clusters)
     # Only top's ports public (VERILATOR_VLT). A flat build specialises the code of every
     # cluster instance: fine for a few clusters, 77 MB of C++ for the paper's 264. Large
     # designs verilate the cluster once as a hier_block; every instance is then called
     # through a DPI wrapper, which ran the 6x12 bench 3.1 times slower (56,000 against
     # 174,000 cycles per CPU second), so small designs stay flat.
-    hier = ["--hierarchical", str(VERILATOR_HIER_VLT)] if n_clusters > HIER_CLUSTERS else []
+    hier = {"flat": [], "hier": ["--hierarchical", str(VERILATOR_HIER_VLT)],
+            "cluster": [str(VERILATOR_CLUSTER_VLT)]}[mode]
     return (["-Wno-fatal", "--no-public-flat-rw", str(VERILATOR_VLT)] + hier
             + (["--trace-fst"] if waves else []))
 
