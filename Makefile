@@ -11,7 +11,7 @@ DEMO   ?= build/demo
 
 export PYTHONWARNINGS ?= error::DeprecationWarning:amaranth
 
-.PHONY: help venv test test-slow test-full demo demo-plan demo-design demo-simulate check-verilator synth synth-top timing lint bench report report-quick board clean check-iverilog
+.PHONY: help venv test test-slow test-full demo demo-plan demo-design demo-simulate check-verilator synth synth-top timing lint bench bench-sim report report-quick board clean check-iverilog
 
 help:
 	@echo "make demo       plan on a bundled real map, write the picture (build/demo)"
@@ -23,6 +23,7 @@ help:
 	@echo "make timing     nextpnr-ecp5 fmax of the whole design, two sizes, 3 seeds (slow)"
 	@echo "make lint       verilator -Wall lint of the default design"
 	@echo "make bench      speed benchmarks (JSON + table in build/bench)"
+	@echo "make bench-sim  only the simulator speeds (Icarus, Verilator; 12x18, 66x72)"
 	@echo "make report     rerun the paper's experiments (build/report/report.md, ~5 min)"
 	@echo "make board      ULX3S-85F bitstream with the PyPI tools (build/board, about an hour)"
 	@echo "make clean      remove build outputs and the virtual environment"
@@ -101,6 +102,11 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m sim.benchmarks --out build/bench
+
+# Only the simulator section of the benchmarks: Icarus and Verilator at 12x18 and 66x72
+# (build apart; the 66x72 builds take minutes once, then come from the cache).
+bench-sim: $(STAMP) check-verilator check-iverilog
+	$(PY) -m sim.benchmarks --simulators-only --out build/bench
 
 report: $(STAMP)
 	$(BIN)/harmonic report --out build/report

@@ -468,7 +468,8 @@ def schedule_work() -> list[dict]:
 
 #: Simulator speed: (simulator, configuration, cycles run). The small array is the demo's
 #: design (same build as ``make demo``), the large one the paper's; the cycles keep each
-#: measurement to a few minutes on a loaded 2-core machine.
+#: measurement to a few minutes on a loaded 2-core machine (Icarus at 66x72: a short fixed
+#: sample of 400 cycles, its whole runs would take days).
 SIMULATOR_RUNS = (
     ("verilator", HarmonicConfig(array=(12, 18), blocks=(3, 2), pmax=96), 200_000),
     ("verilator", HarmonicConfig(blocks=(2, 2)), 20_000),
@@ -501,6 +502,7 @@ def simulator_speed(runs=SIMULATOR_RUNS, sims=runner.SIMULATORS) -> list[dict]:
                                                          run_cycles=cycles)], sim=sim)[0]
         out.append({
             "simulator": sim, "array": f"{config.rows}x{config.cols}",
+            "build": runner.verilator_mode(config.n_clusters) if sim == "verilator" else "-",
             "blocks": f"{config.blocks[0]}x{config.blocks[1]}", "pmax": config.pmax,
             "nodes": config.rows * config.cols, "build_s": made.seconds,
             "build_cached": not made.made_now, "build_wall_s": round(build_wall, 1),
@@ -509,6 +511,24 @@ def simulator_speed(runs=SIMULATOR_RUNS, sims=runner.SIMULATORS) -> list[dict]:
             "cycles_per_cpu_s": hw["cycles_per_cpu_second"],
         })
     return out
+
+
+#: Columns of the simulator table.
+SIMULATOR_COLUMNS = ["simulator", "build", "array", "blocks", "pmax", "nodes", "build_s",
+                     "build_cached", "load_s", "cycles", "run_s", "cycles_per_s",
+                     "cycles_per_cpu_s"]
+
+
+def _simulators_only(out: Path, sims) -> int:
+    """``--simulators-only``: the simulator section alone (``make bench-sim``)."""
+    rows = simulator_speed(sims=sims)
+    (out / "simulators.json").write_text(json.dumps(rows, indent=2) + "\n")
+    md = "\n".join(["# Simulators on the generated design (run apart from build and bus load)",
+                    "", _table(rows, SIMULATOR_COLUMNS), ""])
+    (out / "simulators.md").write_text(md)
+    print(md)
+    print(f"wrote {out}/simulators.json and {out}/simulators.md")
+    return 0
 
 
 def _table(rows: list[dict], keys: list[str]) -> str:
@@ -529,9 +549,13 @@ def main(argv=None) -> int:
                     help="also run the whole plans on the numpy reference (minutes)")
     ap.add_argument("--sim", action="append", choices=runner.SIMULATORS,
                     help="simulators of the simulator-speed section (default: both)")
+    ap.add_argument("--simulators-only", action="store_true",
+                    help="only the simulator section (simulators.json and simulators.md)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.simulators_only:
+        return _simulators_only(out, args.sim or runner.SIMULATORS)
     compiled = compile_times()
     kernels.warm_up()
     const, sat = iteration_block()
@@ -571,9 +595,7 @@ def main(argv=None) -> int:
                             "node_update_ratio", "cycles", "plain_cycles_same_array",
                             "cycle_ratio"]),
           "", "## Simulators on the generated design (run apart from build and bus load)", "",
-          _table(sims, ["simulator", "array", "blocks", "pmax", "nodes", "build_s",
-                        "build_cached", "load_s", "cycles", "run_s", "cycles_per_s",
-                        "cycles_per_cpu_s"]), ""]
+          _table(sims, SIMULATOR_COLUMNS), ""]
     (out / "bench.md").write_text("\n".join(md))
     print("\n".join(md))
     print(f"wrote {out}/bench.json and {out}/bench.md")
