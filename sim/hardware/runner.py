@@ -125,10 +125,13 @@ def _build_args(sim: str, waves: bool, n_clusters: int) -> list[str]:
         return ICARUS_ARGS + (["-s", WAVES_MODULE] if waves else [])
     mode = verilator_mode(n_clusters)
     # Only top's ports public (VERILATOR_VLT). A flat build specialises the code of every
-    # cluster instance: fine for a few clusters, 77 MB of C++ for the paper's 264. Large
-    # designs verilate the cluster once as a hier_block; every instance is then called
-    # through a DPI wrapper, which ran the 6x12 bench 3.1 times slower (56,000 against
-    # 174,000 cycles per CPU second), so small designs stay flat.
+    # cluster instance: fine for a few clusters, 77 MB of C++ for the paper's 264. The
+    # cluster mode keeps the cluster a class of its own (51 MB at 66x72: Verilator still
+    # writes each instance's functions apart, since it orders and substitutes across the
+    # ports). The hier mode compiles the cluster once, but the parent cannot see through a
+    # hier_block, so it calls every instance's combinational update (all 33 ports marshalled
+    # through DPI) several times per clock: 1,251 such calls for 264 clusters in the region
+    # that runs on every input change, clk included; 76 cycles/s at 66x72.
     hier = {"flat": [], "hier": ["--hierarchical", str(VERILATOR_HIER_VLT)],
             "cluster": [str(VERILATOR_CLUSTER_VLT)]}[mode]
     return (["-Wno-fatal", "--no-public-flat-rw", str(VERILATOR_VLT)] + hier
