@@ -5,9 +5,8 @@ RAM, pmax 255, I = 6) on three bundled maps, through the host bus only, bit-exac
 golden model (values, status, precision, sweeps, block iterations, cycles, decisions):
 
 - ``maze-32-32-2``, goal 1,1, start 30,31: a long corridor that needs 192 bits;
-- a 70x16 window of ``random512-10-0`` with the goal at 15,69, in the block below (rows 66 and
-  on), while 94 % of the free space lies in the first block (64 bits, 100,709 cycles; the
-  whole 132x144 window takes 1.77 million cycles, hours at the simulator's speed);
+- a 132x144 window of ``random512-10-0`` with the goal at 140,128, in the last block, while
+  three quarters of the free space lie in the other three (160 bits, 1.2 million cycles);
 - ``den009d`` with four goal/obstacle changes while it runs (457,412 cycles).
 
 The first two go through ``harmonic simulate`` (the command a user runs), the third through
@@ -67,15 +66,16 @@ def test_maze_needs_192_bits(tmp_path, maps_dir):
 
 
 def test_goal_in_another_block_than_the_free_space(tmp_path):
-    free = load_map(f"{MAPS}/random512-10-0.map").free[:70, :16].copy()
-    goal = (15, 69)
+    free = load_map(f"{MAPS}/random512-10-0.map").free[:132, :144].copy()
+    goal = (140, 128)
     assert free[goal[1], goal[0]]
-    # The goal's block is rows 66.. (blocks of 66 rows); most free space lies above it.
-    assert free[66:].sum() < 0.1 * free.sum()
+    # Most of the free space lies outside the goal's block (rows 66.., columns 72..).
+    assert free[66:, 72:].sum() < 0.3 * free.sum()
     path = _write_movingai(tmp_path / "random512-window.map", free)
     code, s = _simulate(tmp_path, path, goal, (3, 3))
     assert s["differences"] == [] and s["match"] and code == 0
-    assert s["status"] == "complete" and s["cycles"] == s["golden_cycles"]
+    assert s["status"] == "complete" and s["precision"] >= 128
+    assert s["cycles"] == s["golden_cycles"]
     assert s["block_iterations"] > 0 and s["decisions_checked"] > 0
     assert s["reached"] == len(s["paths"]) == 1
 
