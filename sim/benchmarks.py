@@ -472,7 +472,7 @@ def schedule_work() -> list[dict]:
 #: sample of 400 cycles, its whole runs would take days).
 SIMULATOR_RUNS = (
     ("verilator", HarmonicConfig(array=(12, 18), blocks=(3, 2), pmax=96), 200_000),
-    ("verilator", HarmonicConfig(blocks=(2, 2)), 20_000),
+    ("verilator", HarmonicConfig(blocks=(2, 2)), 100_000),
     ("icarus", HarmonicConfig(array=(12, 18), blocks=(3, 2), pmax=96), 4_000),
     ("icarus", HarmonicConfig(blocks=(2, 2)), 400),
 )
