@@ -17,7 +17,7 @@ help:
 	@echo "make demo       plan on a bundled real map, write the picture (build/demo)"
 	@echo "make test       the test suite (fast; needs Icarus Verilog)"
 	@echo "make test-slow  the large simulations too"
-	@echo "make test-full  the paper's 66x72 design to completion on Verilator, 3 maps (hours)"
+	@echo "make test-full  the paper's 66x72 design to completion on Verilator, 3 maps (~20 min)"
 	@echo "make synth      Yosys Virtex-4 area of one node and one cluster"
 	@echo "make synth-top  Yosys Virtex-4 area per unit of the default design (~20 min)"
 	@echo "make timing     nextpnr-ecp5 fmax of the whole design, two sizes, 3 seeds (slow)"
