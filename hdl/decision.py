@@ -83,7 +83,16 @@ class Decision(wiring.Component):
         it. ``(0, 0)`` when not valid.
     done : Out(1)
         High for one cycle, ``DECISION_LATENCY`` cycles after the last bit, when ``valid``,
-        ``triangle``, ``dx`` and ``dy`` are new; they hold until the next ``done``.
+        ``triangle``, ``dx``, ``dy`` and ``fresh`` are new; they hold until the next ``done``.
+    start_fresh : In(1)
+        With ``start``: no robot position write came since the pass that carries the streams
+        began (the top delays the flag with the streams).
+    moved : In(1)
+        The robot's position is written in this cycle: the decision in flight and the last
+        one no longer belong to where the robot is.
+    fresh : Out(1)
+        The last decision comes from a pass that began after the last position write (the
+        host's freshness rule, ``sim/planning/robot.py``); cleared by ``moved``.
     """
 
     def __init__(self, config: HarmonicConfig, *, bits: int = DECISION_BITS):
@@ -108,6 +117,9 @@ class Decision(wiring.Component):
             "dx":        Out(signed(bits + 1)),
             "dy":        Out(signed(bits + 1)),
             "done":      Out(1),
+            "start_fresh": In(1),
+            "moved":     In(1),
+            "fresh":     Out(1),
         })
 
     def elaborate(self, platform):
@@ -224,4 +236,15 @@ class Decision(wiring.Component):
                 self.dx.eq(Mux(use_e, E, -W)),
                 self.dy.eq(Mux(ge_ns, -N, S)),
             ]
+
+        # -- freshness: a position write makes the decision in flight and the last one stale
+        in_flight = Signal()
+        with m.If(self.start):
+            m.d.sync += in_flight.eq(self.start_fresh & ~self.moved)
+        with m.Elif(self.moved):
+            m.d.sync += in_flight.eq(0)
+        with m.If(fire2):
+            m.d.sync += self.fresh.eq(in_flight & ~self.moved)
+        with m.Elif(self.moved):
+            m.d.sync += self.fresh.eq(0)
         return m

@@ -32,7 +32,8 @@ address   mode  contents
 0x01A     W     ``ROBOT_OBSTACLE``: the robot reports an unknown obstacle at x [15:0],
                 y [29:16] (a set-obstacle event)
 0x01C     R     ``DIRECTION``: dx [15:0], dy [31:16] (signed)
-0x01D     R     ``DECISION``: [0] valid, [2:1] triangle, [15:8] decisions made (mod 256)
+0x01D     R     ``DECISION``: [0] valid, [2:1] triangle, [3] fresh (its pass began after the
+                last ``ROBOT_X``/``ROBOT_Y`` write), [15:8] decisions made (mod 256)
 0x01E     R     ``POSITION``: local X [7:0], local Y [15:8], block [23:16], [24] inside
 0x020+i   W/R   ``LEVEL[i]``: precision of level i (i < 16)
 0x030     W/R   ``N_LEVELS``
@@ -129,6 +130,8 @@ class HostInterface(wiring.Component):
         The top dropped an event (outside the environment, or FIFO full).
     robot_x, robot_y : Out(16)
         Robot position registers.
+    robot_moved : Out(1)
+        ``ROBOT_X`` or ``ROBOT_Y`` is written in this cycle.
     level_we, level_index, level_value, n_levels_we, n_levels_value : Out
         Schedule writes.
     ram : Out(ArrayHostLink)
@@ -138,7 +141,7 @@ class HostInterface(wiring.Component):
     status, rising, stuck_any, event_ready, precision, level : In
     cycles, block_iterations, sweeps, events : In
         Status and counters of the control.
-    dir_valid, dir_triangle, dir_dx, dir_dy, decisions : In
+    dir_valid, dir_triangle, dir_dx, dir_dy, dir_fresh, decisions : In
         Last decision.
     pos_block, pos_x, pos_y, pos_inside : In
         Robot position module outputs.
@@ -163,6 +166,7 @@ class HostInterface(wiring.Component):
             "event_dropped": In(1),
             "robot_x": Out(16),
             "robot_y": Out(16),
+            "robot_moved": Out(1),
             "level_we": Out(1),
             "level_index": Out(range(MAX_LEVELS)),
             "level_value": Out(pw),
@@ -184,6 +188,7 @@ class HostInterface(wiring.Component):
             "dir_triangle": In(2),
             "dir_dx": In(DECISION_BITS + 1),
             "dir_dy": In(DECISION_BITS + 1),
+            "dir_fresh": In(1),
             "decisions": In(8),
             "pos_block": In(8),
             "pos_x": In(8),
@@ -223,8 +228,10 @@ class HostInterface(wiring.Component):
                                  self.event_x.eq(wd[0:16]), self.event_y.eq(wd[16:30])]
                 with m.Case(REGISTERS["ROBOT_X"]):
                     m.d.sync += robot_x.eq(wd[0:16])
+                    m.d.comb += self.robot_moved.eq(1)
                 with m.Case(REGISTERS["ROBOT_Y"]):
                     m.d.sync += robot_y.eq(wd[0:16])
+                    m.d.comb += self.robot_moved.eq(1)
                 with m.Case(REGISTERS["N_LEVELS"]):
                     m.d.comb += [self.n_levels_we.eq(1), self.n_levels_value.eq(wd)]
                 for i in range(MAX_LEVELS):
@@ -266,7 +273,8 @@ class HostInterface(wiring.Component):
                 ("ROBOT_X", robot_x),
                 ("ROBOT_Y", robot_y),
                 ("DIRECTION", Cat(self.dir_dx, self.dir_dy)),
-                ("DECISION", Cat(self.dir_valid, self.dir_triangle, Const(0, 5), self.decisions)),
+                ("DECISION", Cat(self.dir_valid, self.dir_triangle, self.dir_fresh, Const(0, 4),
+                                 self.decisions)),
                 ("POSITION", Cat(self.pos_x, self.pos_y, self.pos_block, self.pos_inside)),
                 ("N_LEVELS", self.n_levels),
             ):

@@ -25,7 +25,7 @@ cycles after the nodes do.
 from __future__ import annotations
 
 from amaranth.hdl import Array as ValueArray
-from amaranth.hdl import Cat, Const, Module, Signal
+from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In
 
@@ -209,6 +209,9 @@ class HarmonicTop(wiring.Component):
                                                 + ctl.block_col))
         start = Signal(WINDOW_LATENCY)
         m.d.sync += start.eq(Cat(ctl.pass_start & here, start[:-1]))
+        # Travels with `start`: no position write since the pass began (the decision is fresh).
+        clean = Signal(WINDOW_LATENCY)
+        m.d.sync += clean.eq(Mux(host.robot_moved, 0, Cat(ctl.pass_start & here, clean[:-1])))
         decisions = Signal(8)
         with m.If(decision.done):
             m.d.sync += decisions.eq(decisions + 1)
@@ -219,6 +222,9 @@ class HarmonicTop(wiring.Component):
         m.d.comb += in_pass.eq(ctl.bus.node.bit)
         m.d.comb += [
             decision.start.eq(start[-1] & in_pass),
+            decision.start_fresh.eq(clean[-1]),
+            decision.moved.eq(host.robot_moved),
+            host.dir_fresh.eq(decision.fresh),
             decision.precision.eq(ctl.precision),
             decision.h.eq(h), decision.e.eq(e), decision.n.eq(n),
             decision.w.eq(w), decision.s.eq(s),

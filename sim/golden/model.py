@@ -159,8 +159,9 @@ class GoldenModel:
     on_visit : callable, optional
         Called after every block visit with ``(model, block, iterations, changed)``.
     on_boundary : callable, optional
-        Called with the model before the events are looked at at every block boundary (a
-        robot controller adds the events it sends by then, :meth:`add_event`).
+        Called with the model before every look at the events at a block boundary (the first,
+        and again after each event applied or held there), so that a robot controller adds
+        the events it sends by then (:meth:`add_event`).
     on_pass : callable, optional
         Called at the start of every iteration of a block visit with ``(model, block,
         padded, cycle)``: the block's values with its border ring as that iteration reads
@@ -331,8 +332,14 @@ class GoldenModel:
         return None
 
     def _boundary(self):
-        """Events looked at before a block visit."""
-        while (e := self._due()) is not None:
+        """Events looked at before a block visit; ``on_boundary`` is told before every look
+        (the control looks again after each event it applies or holds, so a host that sends
+        events meanwhile is heard there)."""
+        while True:
+            if self.on_boundary is not None:
+                self.on_boundary(self)
+            if (e := self._due()) is None:
+                return
             if self.rising and e.raising:
                 self._apply(e)
                 continue
@@ -350,8 +357,6 @@ class GoldenModel:
             self.sweep_changed = False
             self._visit_stuck = 0
             for b in range(c.n_blocks):
-                if self.on_boundary is not None:
-                    self.on_boundary(self)
                 self._boundary()
                 if self._visit(b):
                     self.sweep_changed = True

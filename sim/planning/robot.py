@@ -34,6 +34,7 @@ from typing import Sequence
 
 import numpy as np
 
+from hdl.control import EVENT_FIFO_DEPTH
 from hdl.decision import DECISION_LATENCY
 from hdl.params import CLOCK_MHZ, POSITION_FRACTION, HarmonicConfig
 from hdl.top import WINDOW_LATENCY
@@ -42,9 +43,11 @@ from sim.golden import bignum
 from sim.golden.decision import decide, position
 from sim.planning.trajectory import octile_distance
 
-__all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "tick_period",
-           "Sample", "SeenEvent", "Frame", "RobotRun", "RobotLoop", "run_summary",
-           "hide_obstacles", "run_scenarios", "window_decision", "pass_decision"]
+__all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "TICK_READS",
+           "BUS_READ_LATENCY", "WRITES_AT", "EVENT_PUSH", "tick_period", "Sample",
+           "SeenEvent", "Frame", "RobotRun", "Robot", "RobotLoop", "stopped_event_cycle",
+           "default_max_cycles", "replay_to_end", "run_summary", "hide_obstacles",
+           "run_scenarios", "window_decision", "pass_decision"]
 
 #: Cells the robot moves per tick (the tick period follows from the speed).
 STEP = 0.25
@@ -57,6 +60,17 @@ DEFAULT_SENSOR = 3.0
 #: less the precision: the window's registers, the decision module's latency after the
 #: last bit, one cycle for the result register.
 DECISION_READ = WINDOW_LATENCY + DECISION_LATENCY + 1
+#: The host's reads at a tick while the array runs, one a cycle from the tick's cycle ``t`` on:
+#: the counter (equal to ``t`` if the array still runs), the decision (valid, fresh), its
+#: direction.
+TICK_READS = ("CYCLES_LO", "DECISION", "DIRECTION")
+#: Cycles from a bus read to its answer (``hdl/host.py``).
+BUS_READ_LATENCY = 2
+#: The tick's writes start ``t + WRITES_AT``: the host decides once the last read is answered.
+WRITES_AT = len(TICK_READS) + BUS_READ_LATENCY
+#: An event written in cycle ``c`` enters the event FIFO in ``c + 1`` (the top's register
+#: stage after the position module): its ``EVENT_CYCLE``.
+EVENT_PUSH = 1
 #: Most animation frames kept.
 MAX_FRAMES = 60
 
@@ -202,12 +216,140 @@ class _Stop(Exception):
     """The robot is done (raised from the model's hooks to end its run there)."""
 
 
+class Robot:
+    """The robot and what its controller knows: the host software of the loop, the same on
+    the golden model (:class:`RobotLoop`) and on the hardware (``sim/hardware/robot_bench.py``).
+
+    Parameters
+    ----------
+    problem : golden.Problem
+        The map the array starts from: the robot's map (outside the grid: obstacle).
+    start : (int, int)
+        Start cell (the robot starts at its centre).
+    world : ndarray of bool, optional
+        Free cells of the true world (grid-sized); default the map itself.
+    step : float
+        Cells per move.
+    sensor : float
+        Range of the sensor in cells.
+    """
+
+    def __init__(self, problem: golden.Problem, start, *, world=None, step: float = STEP,
+                 sensor: float = DEFAULT_SENSOR):
+        rows, cols = problem.map_shape
+        env = problem.const.shape
+        self.blocked = problem.const & ~problem.sat
+        self.goal = problem.const & problem.sat
+        self.world = ~self.blocked
+        if world is not None:
+            self.world = np.zeros(env, dtype=bool)
+            self.world[:rows, :cols] = world
+        self.map_shape = (rows, cols)
+        self.step = step
+        self.sensor = float(sensor)
+        self.x = start[0] * _ONE + _ONE // 2
+        self.y = start[1] * _ONE + _ONE // 2
+
+    @property
+    def node(self) -> tuple[int, int]:
+        return self.x >> POSITION_FRACTION, self.y >> POSITION_FRACTION
+
+    def at_goal(self) -> bool:
+        x, y = self.node
+        return bool(self.goal[y, x])
+
+    def known_event(self, kind: str, x: int, y: int) -> None:
+        """A goal/obstacle change the host sends from a file: the robot's map follows it."""
+        if kind == "set_goal":
+            self.goal[y, x], self.blocked[y, x] = True, False
+        elif kind == "clear_goal":
+            self.goal[y, x] = False
+        elif kind == "set_obstacle":
+            self.goal[y, x], self.blocked[y, x] = False, True
+        elif kind == "clear_obstacle":
+            self.blocked[y, x] = False
+
+    def _free(self, x_fixed: int, y_fixed: int) -> bool:
+        rows, cols = self.map_shape
+        cx, cy = x_fixed >> POSITION_FRACTION, y_fixed >> POSITION_FRACTION
+        if not (0 <= cx < cols and 0 <= cy < rows) or x_fixed < 0 or y_fixed < 0:
+            return False
+        if self.blocked[cy, cx]:
+            return False
+        x, y = self.node
+        # No corner cutting through a diagonal obstacle.
+        return (cx, cy) == (x, y) or cx == x or cy == y or not (
+            self.blocked[y, cx] and self.blocked[cy, x])
+
+    def move(self, dx: int, dy: int) -> bool:
+        """One step along ``(dx, dy)`` (or a slide along its larger component); False if
+        every try enters a known obstacle or the direction is zero."""
+        norm = math.hypot(dx, dy)
+        if norm == 0:
+            return False
+        sx = round(self.step * dx / norm * _ONE)
+        sy = round(self.step * dy / norm * _ONE)
+        size = round(self.step * _ONE)
+        slides = sorted([(abs(sx), (int(math.copysign(size, sx)), 0)),
+                         (abs(sy), (0, int(math.copysign(size, sy))))], key=lambda c: -c[0])
+        tries = [(sx, sy)] + [mv for magnitude, mv in slides if magnitude > 0]
+        for mx, my in tries:
+            if (mx or my) and self._free(self.x + mx, self.y + my):
+                self.x, self.y = self.x + mx, self.y + my
+                return True
+        return False
+
+    def sense(self) -> list[tuple[str, int, int]]:
+        """Cells within the sensor's range that differ between the world and the map (the
+        map then follows the world); the robot never reports a goal it knows as obstacle."""
+        rows, cols = self.map_shape
+        px, py = self.x / _ONE, self.y / _ONE
+        r = self.sensor
+        out = []
+        for cy in range(max(0, int(py - r) - 1), min(rows, int(py + r) + 2)):
+            for cx in range(max(0, int(px - r) - 1), min(cols, int(px + r) + 2)):
+                if (cx + 0.5 - px) ** 2 + (cy + 0.5 - py) ** 2 > r * r:
+                    continue
+                if self.world[cy, cx] and self.blocked[cy, cx]:
+                    self.blocked[cy, cx] = False
+                    out.append(("clear_obstacle", cx, cy))
+                elif not self.world[cy, cx] and not self.blocked[cy, cx] \
+                        and not self.goal[cy, cx]:
+                    self.blocked[cy, cx] = True
+                    out.append(("set_obstacle", cx, cy))
+        return out
+
+    def no_move_reason(self, valid: bool) -> str:
+        x, y = self.node
+        if not valid:
+            return (f"cannot move: no direction at {x},{y} (no ascent of the potential: no "
+                    "path to a goal in the map as known)")
+        return f"cannot move: every step from {x},{y} enters a known obstacle"
+
+
+def stopped_event_cycle(stopped: int, index: int) -> int:
+    """``EVENT_CYCLE`` of the ``index``-th event written after the array stopped at counter
+    ``stopped`` (none waiting): the counter stands still until the control takes the first
+    event, one cycle after it entered the FIFO; it counts again from that take on."""
+    return stopped + max(0, index - 1)
+
+
 @dataclass
 class _Pending:
     time: int
     kind: str
     x: int
     y: int
+
+
+@dataclass
+class _Read:
+    """A decision the host can read: from counter ``ready`` on; ``seq`` is the number of
+    position writes before its pass began (it is fresh while no write follows)."""
+
+    ready: int
+    seq: int
+    decision: object
 
 
 class RobotLoop:
@@ -227,7 +369,7 @@ class RobotLoop:
     sensor : float
         Range of the sensor in cells.
     events : sequence of golden.Event, optional
-        File events, their ``cycle`` in the robot's clock.
+        File events, their ``cycle`` in the robot's clock (golden model only).
     max_cycles : int, optional
         Robot clock limit (default: 16 ticks per cell of the grid plus 1,000 iterations at
         pmax per cell).
@@ -239,31 +381,27 @@ class RobotLoop:
                  max_cycles: int | None = None, max_sweeps: int = 10_000_000):
         rows, cols = problem.map_shape
         self.config = config
+        self.problem = problem
         self.period = tick_period(speed)
-        self.step = self.period * speed / 1000
-        self.sensor = float(sensor)
-        env = config.env_shape
-        # The robot's map: what the array holds (outside the grid: obstacle), then what it saw.
-        self.blocked = problem.const & ~problem.sat
-        self.world = ~self.blocked
-        if world is not None:
-            self.world = np.zeros(env, dtype=bool)
-            self.world[:rows, :cols] = world
-        self.map_shape = (rows, cols)
-        self.x = start[0] * _ONE + _ONE // 2
-        self.y = start[1] * _ONE + _ONE // 2
-        # Default: 16 ticks per cell of driving, and room for the array to compute.
+        self.robot = Robot(problem, start, world=world, step=self.period * speed / 1000,
+                           sensor=sensor)
         self.max_cycles = max_cycles if max_cycles is not None else \
-            16 * rows * cols * self.period + 1000 * rows * cols * (config.pmax + 2)
+            default_max_cycles(config, problem, self.period)
         self.file_events = [_Pending(e.cycle, e.kind, e.x, e.y) for e in events]
         self.model = golden.GoldenModel(config, problem, on_boundary=self._on_boundary,
                                         on_pass=self._on_pass, progress=self._on_sweep,
                                         max_sweeps=max_sweeps)
-        self.idle = 0              # robot clock minus counter
+        self.idle = 0              # robot clock minus counter (time jumped while stopped)
         self.next_tick = self.period
-        self.last_move = -1        # counter cycle of the last position write
-        self.decisions: list = []  # (readable from cycle, pass start, decision)
-        self.samples = [Sample(0, self.x, self.y, None)]
+        self.tick = None           # the tick in progress (a generator of its action cycles)
+        self.tick_at = 0           # counter cycle of its next action
+        self.reg = (self.robot.x, self.robot.y)   # ROBOT_X, ROBOT_Y as the design holds them
+        self.writes = 0            # position writes so far
+        self.reads: list[_Read] = []
+        self.stopped = None        # counter value the array stopped at (None: running)
+        self.taken_early = False   # an event waited when it stopped: the counter runs on
+        self.first_push = None     # cycle of the first event written after the stop
+        self.samples = [Sample(0, self.robot.x, self.robot.y, None)]
         self.seen: list[SeenEvent] = []
         self.frames: list[Frame] = []
         self.reason = ""
@@ -271,146 +409,120 @@ class RobotLoop:
         self.goal = None
         self.end_time = 0
 
-    # -- the robot's node and moves ---------------------------------------------------------
-    @property
-    def node(self) -> tuple[int, int]:
-        return self.x >> POSITION_FRACTION, self.y >> POSITION_FRACTION
+    # -- decisions the host can read --------------------------------------------------------
+    def _latest(self, counter: int) -> _Read | None:
+        """The decision a read of ``DECISION`` (or ``DIRECTION``) returns at ``counter``."""
+        for r in reversed(self.reads):
+            if r.ready <= counter:
+                return r
+        return None
 
-    def _free(self, x_fixed: int, y_fixed: int) -> bool:
-        rows, cols = self.map_shape
-        cx, cy = x_fixed >> POSITION_FRACTION, y_fixed >> POSITION_FRACTION
-        if not (0 <= cx < cols and 0 <= cy < rows) or x_fixed < 0 or y_fixed < 0:
-            return False
-        if self.blocked[cy, cx]:
-            return False
-        x, y = self.node
-        # No corner cutting through a diagonal obstacle.
-        return (cx, cy) == (x, y) or cx == x or cy == y or not (
-            self.blocked[y, cx] and self.blocked[cy, x])
+    def _counter(self, cycle: int) -> int:
+        """The design's counter in the cycle a running tick's schedule calls ``cycle``: the
+        same while the array runs; after it stopped, as the control counts again
+        (:func:`stopped_event_cycle`)."""
+        s = self.stopped
+        if s is None or cycle < s or self.taken_early:
+            return cycle
+        if self.first_push is None:
+            self.first_push = cycle
+        return stopped_event_cycle(s, cycle - self.first_push)
 
-    def _move(self, d) -> bool:
-        """One step along the decision ``d`` (or a slide along its larger component)."""
-        norm = math.hypot(d.dx, d.dy)
-        sx = round(self.step * d.dx / norm * _ONE)
-        sy = round(self.step * d.dy / norm * _ONE)
-        size = round(self.step * _ONE)
-        slides = sorted([(abs(sx), (int(math.copysign(size, sx)), 0)),
-                         (abs(sy), (0, int(math.copysign(size, sy))))], key=lambda c: -c[0])
-        tries = [(sx, sy)] + [mv for magnitude, mv in slides if magnitude > 0]
-        for mx, my in tries:
-            if (mx or my) and self._free(self.x + mx, self.y + my):
-                self.x, self.y = self.x + mx, self.y + my
-                return True
-        return False
+    def _send(self, time: int, cycle: int, kind: str, x: int, y: int, source: str):
+        m = self.model
+        if m.pending >= EVENT_FIFO_DEPTH:
+            raise RuntimeError(f"the robot's events would overflow the design's event FIFO "
+                               f"({EVENT_FIFO_DEPTH}) at cycle {cycle}")
+        m.add_event(golden.Event(cycle, kind, x, y))
+        self.seen.append(SeenEvent(time, cycle, kind, x, y, source))
 
-    def _sense(self) -> list[tuple[str, int, int]]:
-        """Cells within the sensor's range that differ between the world and the map."""
-        rows, cols = self.map_shape
-        px, py = self.x / _ONE, self.y / _ONE
-        r = self.sensor
-        out = []
-        for cy in range(max(0, int(py - r) - 1), min(rows, int(py + r) + 2)):
-            for cx in range(max(0, int(px - r) - 1), min(cols, int(px + r) + 2)):
-                if (cx + 0.5 - px) ** 2 + (cy + 0.5 - py) ** 2 > r * r:
-                    continue
-                if self.world[cy, cx] and self.blocked[cy, cx]:
-                    self.blocked[cy, cx] = False
-                    out.append(("clear_obstacle", cx, cy))
-                elif not self.world[cy, cx] and not self.blocked[cy, cx] \
-                        and not self.model.sat[cy, cx]:
-                    self.blocked[cy, cx] = True
-                    out.append(("set_obstacle", cx, cy))
-        return out
+    def _write_position(self):
+        self.reg = (self.robot.x, self.robot.y)
+        self.writes += 1
 
-    # -- one tick of the controller -----------------------------------------------------------
-    def _at_goal(self) -> bool:
-        x, y = self.node
-        return bool(self.model.const[y, x] and self.model.sat[y, x])
-
-    def _tick(self, time: int, counter: int | None, d) -> list[tuple[str, int, int]]:
-        """The tick at robot clock ``time`` (``counter`` while the array runs, else
-        ``None``) with the decision ``d`` (``None``: no fresh one). Returns the events to
-        send."""
-        if self._at_goal():
+    def _check_end(self, time: int):
+        if self.robot.at_goal():
             self._finish(time, "reached the goal", reached=True)
         if time > self.max_cycles:
             self._finish(time, f"cycle limit {self.max_cycles} reached")
-        sensed = self._sense()
-        moved = False
-        if d is not None and d.valid:
-            moved = self._move(d)
-            if moved:
-                self.samples.append(Sample(time, self.x, self.y, (d.dx, d.dy)))
-                self.last_move = counter if counter is not None else -1
-        if counter is None and not moved and not sensed:
-            x, y = self.node
-            if d is None or not d.valid:
-                self._finish(time, f"cannot move: no direction at {x},{y} (no ascent of the "
-                                   "potential: no path to a goal in the map as known)")
-            self._finish(time, f"cannot move: every step from {x},{y} enters a known obstacle")
-        if moved and self._at_goal():
-            self._finish(time, "reached the goal", reached=True)
-        return sensed
 
     def _finish(self, time: int, reason: str, *, reached: bool = False):
         self.reason, self.reached, self.end_time = reason, reached, time
         if reached:
-            self.goal = self.node
+            self.goal = self.robot.node
         raise _Stop()
 
-    # -- hooks of the running model -------------------------------------------------------
-    def _latest(self, counter: int):
-        """The latest decision readable at ``counter``, if computed after the last move."""
-        best = None
-        for ready, start, d in reversed(self.decisions):
-            if ready <= counter:
-                best = (start, d)
-                break
-        if best is None or best[0] <= self.last_move:
-            return None
-        return best[1]
-
-    def _send(self, time: int, cycle: int, kind: str, x: int, y: int, source: str):
-        self.model.add_event(golden.Event(cycle, kind, x, y))
-        self.seen.append(SeenEvent(time, cycle, kind, x, y, source))
+    # -- a tick while the array runs ------------------------------------------------------
+    def _running_tick(self, t: int, time: int):
+        """The host's tick at counter ``t`` (robot clock ``time``), as a generator: it yields
+        the counter cycle of each of its bus actions and does the action when resumed, once
+        the model has passed that cycle (``sim/hardware/robot_bench.py`` runs the same
+        schedule on the design: reads of ``CYCLES_LO``, ``DECISION``, ``DIRECTION`` at
+        ``t``, ``t + 1``, ``t + 2``; writes from ``t + WRITES_AT``: the events, then
+        ``ROBOT_X`` and ``ROBOT_Y``)."""
+        yield t + len(TICK_READS) - 1          # the reads are answered
+        self._check_end(time)
+        robot = self.robot
+        sensed = robot.sense()
+        head = self._latest(t + 1)             # DECISION: valid, fresh
+        body = self._latest(t + 2)             # DIRECTION: dx, dy (possibly one newer)
+        moved = False
+        if head is not None and head.seq == self.writes and head.decision.valid:
+            d = body.decision
+            moved = robot.move(d.dx, d.dy)
+            if moved:
+                self.samples.append(Sample(time, robot.x, robot.y, (d.dx, d.dy)))
+        w = t + WRITES_AT
+        for i, (kind, x, y) in enumerate(sensed):
+            yield w + i + EVENT_PUSH
+            self._send(time, self._counter(w + i + EVENT_PUSH), kind, x, y, "sensor")
+        if moved:
+            yield w + len(sensed) + 1          # ROBOT_Y, the second of the two writes
+            self._write_position()
+            if robot.at_goal():
+                self._finish(time, "reached the goal", reached=True)
 
     def _catch_up(self, now: int):
-        """Every tick and file event before counter cycle ``now`` (the array running)."""
+        """Every host action before counter cycle ``now`` (the array running)."""
         while True:
-            tick = self.next_tick - self.idle
-            ev = self.file_events[0].time - self.idle if self.file_events else None
-            if ev is not None and ev <= tick and ev < now:
-                e = self.file_events.pop(0)
-                self._send(e.time, ev, e.kind, e.x, e.y, "file")
-                continue
-            if tick >= now:
+            if self.tick is None:
+                t = self.next_tick - self.idle
+                ev = self.file_events[0].time - self.idle if self.file_events else None
+                if ev is not None and ev <= t and ev < now:
+                    e = self.file_events.pop(0)
+                    self.robot.known_event(e.kind, e.x, e.y)
+                    self._send(e.time, self._counter(ev), e.kind, e.x, e.y, "file")
+                    continue
+                if t >= now:
+                    return
+                self.tick = self._running_tick(t, self.next_tick)
+                self.next_tick += self.period
+                self.tick_at = next(self.tick)
+            if self.tick_at >= now:
                 return
-            self.next_tick += self.period
-            for kind, x, y in self._tick(tick + self.idle, tick, self._latest(tick)):
-                self._send(tick + self.idle, tick, kind, x, y, "sensor")
+            try:
+                self.tick_at = self.tick.send(None)
+            except StopIteration:
+                self.tick = None
 
+    # -- hooks of the running model -------------------------------------------------------
     def _on_boundary(self, model):
         self._catch_up(model.cycles)
 
     def _on_pass(self, model, block, padded, cycle):
         self._catch_up(cycle)
-        made = pass_decision(self.config, block, padded, cycle, model.precision, self.x,
-                             self.y)
+        made = pass_decision(self.config, block, padded, cycle, model.precision, *self.reg)
         if made is not None:
-            self.decisions.append((made[0], cycle, made[1]))
-            del self.decisions[:-4]
+            self.reads.append(_Read(made[0], self.writes, made[1]))
+            del self.reads[:-4]
 
     def _on_sweep(self, model):
         self._frame(self.next_tick - self.period)
 
-    @staticmethod
-    def _decide(padded, lx, ly):
-        return window_decision(padded, lx, ly)
-
     def _frame(self, time: int):
         m = self.model
         self.frames.append(Frame(time, bignum.log2(m.values, m.precision), m.precision,
-                                 self.x / _ONE, self.y / _ONE))
+                                 self.robot.x / _ONE, self.robot.y / _ONE))
         if len(self.frames) > 2 * MAX_FRAMES:
             self.frames = self.frames[::2]
 
@@ -423,12 +535,14 @@ class RobotLoop:
             status = m.start()
             while True:
                 first = m.cycles if first is None else first
-                self._catch_up(m.cycles)   # ticks between the last pass and the stop
+                self._stop(m)
                 if m.pending:
+                    self.stopped = None
                     status = "running"
                     status = m.resume()
                     continue
                 if self._idle_tick():
+                    self.stopped = None
                     status = "running"
                     status = m.resume()
         except _Stop:
@@ -439,29 +553,71 @@ class RobotLoop:
                         result, m.const.copy(), m.sat.copy(), first, self.frames, self.period,
                         self.goal)
 
+    def _stop(self, m):
+        """The array stopped at ``m.cycles``: the ticks that began while its counter ran
+        (tick cycle at most the stop's: the host read the counter there) run to their end."""
+        self.stopped = m.cycles
+        self.taken_early = m.pending > 0
+        self.first_push = None
+        self._catch_up(m.cycles + 1)
+        if self.tick is not None:
+            try:
+                while True:
+                    self.tick.send(None)
+            except StopIteration:
+                self.tick = None
+
     def _idle_tick(self) -> bool:
-        """The array is stopped: the next tick or file event; True if it sent events (the
-        array restarts)."""
+        """The array is stopped: the next tick or file event, time jumping to it; True if it
+        sent events (the array restarts)."""
         m = self.model
         stopped = m.cycles
         if self.file_events and self.file_events[0].time <= self.next_tick:
             e = self.file_events.pop(0)
             self.idle = max(self.idle, e.time - stopped)
+            self.robot.known_event(e.kind, e.x, e.y)
             self._send(e.time, stopped, e.kind, e.x, e.y, "file")
             return True
         time = self.next_tick
         self.next_tick += self.period
-        blk, lx, ly = position(self.x, self.y, self.config)
-        d = self._decide(m.padded_block(blk), lx, ly)    # on request: read-only pass
-        sensed = self._tick(time, None, d)
+        self._check_end(time)
+        robot = self.robot
+        sensed = robot.sense()
+        # On request: the read-only pass over the robot's block, at the position written.
+        blk, lx, ly = position(*self.reg, self.config)
+        d = window_decision(m.padded_block(blk), lx, ly)
+        self.reads.append(_Read(-1, self.writes, d))
+        moved = d.valid and robot.move(d.dx, d.dy)
+        if moved:
+            self.samples.append(Sample(time, robot.x, robot.y, (d.dx, d.dy)))
+        for i, (kind, x, y) in enumerate(sensed):
+            self._send(time, stopped_event_cycle(stopped, i), kind, x, y, "sensor")
+        if moved:
+            self._write_position()
         if len(self.samples) % 8 == 0:
             self._frame(time)
+        if moved and robot.at_goal():
+            self._finish(time, "reached the goal", reached=True)
+        if not moved and not sensed:
+            self._finish(time, robot.no_move_reason(d.valid))
         if not sensed:
             return False
         self.idle = time - stopped
-        for kind, x, y in sensed:
-            self._send(time, stopped, kind, x, y, "sensor")
         return True
+
+
+def default_max_cycles(config: HarmonicConfig, problem: golden.Problem, period: int) -> int:
+    """Robot clock limit: 16 ticks per cell of the grid, and 1,000 iterations at pmax per cell
+    for the array."""
+    rows, cols = problem.map_shape
+    return 16 * rows * cols * period + 1000 * rows * cols * (config.pmax + 2)
+
+
+def replay_to_end(config: HarmonicConfig, problem: golden.Problem, events) -> golden.Result:
+    """The array after a loop, run on to its end with the loop's events at the cycles the
+    design took them (what a host reads once the robot is done and the array has stopped)."""
+    return golden.GoldenModel(config, problem, [golden.Event(e.cycle, e.kind, e.x, e.y)
+                                                for e in events]).run()
 
 
 def run_summary(run: RobotRun, *, map_name: str, world_name: str | None, window,
