@@ -39,18 +39,24 @@ import numpy as np
 from hdl.host import REGISTERS
 from hdl.params import HarmonicConfig
 from sim import golden
+from sim.golden import bignum
 from sim.hardware.codec import Decision, Status, event_word
-from sim.hardware.host import EVENT_LEAD, HardwareError, HostSession
+from sim.hardware.host import HardwareError, HostSession
 from sim.hardware.runner import ROOT, SimulationError, build, default_simulator, simulator_env
-from sim.planning.robot import (EVENT_PUSH, TICK_READS, WRITES_AT, Robot, stopped_event_cycle)
+from sim.planning.robot import (BUS_READ_LATENCY, EVENT_PUSH, TICK_READS, WRITES_AT, Robot,
+                                stopped_event_cycle)
 
-__all__ = ["robot_job", "run_robot_hardware", "FRESH_BIT", "MIN_PERIOD"]
+__all__ = ["robot_job", "run_robot_hardware", "compare_loop", "job_problem", "FRESH_BIT",
+           "MIN_PERIOD"]
 
 #: ``DECISION`` bit saying the decision's pass began after the last position write.
 FRESH_BIT = 3
 #: Shortest tick period the host keeps on the bus: a clock read (5 cycles) and its lead, the
 #: tick's reads and writes, the read-back of ``EVENT_CYCLE``, with room for a few events.
 MIN_PERIOD = 48
+#: Cycles from the ``CYCLES_LO`` read of :meth:`HostSession.clock` to the first read of the
+#: next call when it does not wait: ``CYCLES_HI`` follows, and the call ends with its answer.
+CLOCK_LEAD = 1 + BUS_READ_LATENCY
 #: Cycles between two reads of ``DECISION`` while the read-only pass runs.
 DECIDE_POLL = 8
 
@@ -81,6 +87,9 @@ async def robot_job(transport, config: HarmonicConfig, problem: golden.Problem, 
     checked = 0
     idle = 0
     next_tick = period
+    # The robot stands at its start before the array starts (the golden loop's first passes
+    # see it there).
+    await transport.write_many([(REGISTERS["ROBOT_X"], robot.x), (REGISTERS["ROBOT_Y"], robot.y)])
     await host.start()
     reached, reason, end = False, "", 0
 
@@ -105,7 +114,7 @@ async def robot_job(transport, config: HarmonicConfig, problem: golden.Problem, 
         status, now = await host.clock()
         running = not status.done
         if running:
-            left = t - now - EVENT_LEAD
+            left = t - now - CLOCK_LEAD
             if left < 0:
                 raise HardwareError(f"tick at counter {t} missed (the bus was busy until "
                                     f"{now}): the tick period {period} is too short")
@@ -246,3 +255,31 @@ def job_problem(run: dict) -> golden.Problem:
     const = np.array(run["const"], dtype=bool)
     sat = np.array(run["sat"], dtype=bool)
     return golden.Problem(const, sat, tuple(run["map_shape"]), np.zeros_like(const), [])
+
+
+def compare_loop(run, final: golden.Result, hw: dict) -> list[str]:
+    """Differences between the golden loop (``run``: a :class:`sim.planning.robot.RobotRun`,
+    ``final``: :func:`sim.planning.robot.replay_to_end` of its events) and the hardware's
+    (:func:`robot_job`); empty when they are equal."""
+    diffs = []
+    gold_samples = [[s.cycle, s.x_fixed, s.y_fixed, *(s.direction or (None, None))]
+                    for s in run.samples]
+    if gold_samples != hw["samples"]:
+        first = next((i for i, (a, b) in enumerate(zip(gold_samples, hw["samples"]))
+                      if a != b), min(len(gold_samples), len(hw["samples"])))
+        diffs.append(f"trajectory: {len(hw['samples'])} samples on the hardware, "
+                     f"{len(gold_samples)} golden, first difference at {first}: hardware "
+                     f"{hw['samples'][first:first + 1]}, golden {gold_samples[first:first + 1]}")
+    gold_events = [[e.time, e.cycle, e.kind, e.x, e.y] for e in run.events]
+    if gold_events != hw["events"]:
+        diffs.append(f"events: hardware {hw['events'][:6]}, golden {gold_events[:6]}")
+    for key, want in (("reached", run.reached), ("reason", run.reason), ("time", run.time),
+                      ("status", final.status), ("precision", final.precision),
+                      ("cycles", final.cycles), ("block_iterations", final.block_iterations),
+                      ("sweeps", final.sweeps), ("events_applied", final.events_applied)):
+        if hw[key] != want:
+            diffs.append(f"{key}: hardware {hw[key]!r}, golden {want!r}")
+    gold = bignum.to_ints(final.values)
+    if not np.array_equal(hw["values"], gold):
+        diffs.append(f"values differ at {int((hw['values'] != gold).sum())} nodes")
+    return diffs

@@ -18,8 +18,16 @@ import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge
 
+from hdl.params import HarmonicConfig
 from sim.hardware.robot_bench import job_problem, robot_job
-from sim.hardware.testbench_top import PERIOD_NS, CocotbBus, _config
+from sim.hardware.testbench_top import PERIOD_NS, CocotbBus
+
+
+def _config(job) -> HarmonicConfig:
+    c = job["config"]
+    return HarmonicConfig(array=tuple(c["array"]), cluster=tuple(c["cluster"]),
+                          blocks=tuple(c["blocks"]), pmax=c["pmax"],
+                          schedule=tuple(c["schedule"]), iters=c["iters"])
 
 
 @cocotb.test()
