@@ -43,7 +43,7 @@ from sim.golden import bignum
 from sim.golden.decision import decide, position
 from sim.planning.trajectory import octile_distance
 
-__all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "TICK_READS",
+__all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "OUTPUT_READ", "TICK_READS",
            "BUS_READ_LATENCY", "WRITES_AT", "EVENT_PUSH", "tick_period", "Sample",
            "SeenEvent", "Frame", "RobotRun", "Robot", "RobotLoop", "stopped_event_cycle",
            "default_max_cycles", "replay_to_end", "run_summary", "hide_obstacles",
@@ -56,9 +56,14 @@ STEP = 0.25
 DEFAULT_SPEED = 10.0 / (CLOCK_MHZ * 1e6) * 1000
 #: Default sensor range in cells.
 DEFAULT_SENSOR = 3.0
-#: Cycles from a pass's first cycle to the first one in which its decision can be read,
-#: less the precision: the window's registers, the decision module's latency after the
-#: last bit, one cycle for the result register.
+#: Cycles from a pass's first cycle to the first one in which a host read returns its
+#: decision's outputs (``DECISION`` valid and fresh, ``DIRECTION``), less the precision: the
+#: window's registers, then the last bit (``p - 1`` cycles after the first) and the decision
+#: module's latency after it.
+OUTPUT_READ = WINDOW_LATENCY - 1 + DECISION_LATENCY
+#: Cycles from a pass's first cycle to the first one in which its decision count can be read,
+#: less the precision: the window's registers, the decision module's latency after the last
+#: bit, one cycle for the result register (held against the design by ``tests/test_run.py``).
 DECISION_READ = WINDOW_LATENCY + DECISION_LATENCY + 1
 #: The host's reads at a tick while the array runs, one a cycle from the tick's cycle ``t`` on:
 #: the counter (equal to ``t`` if the array still runs), the decision (valid, fresh), its
@@ -513,7 +518,9 @@ class RobotLoop:
         self._catch_up(cycle)
         made = pass_decision(self.config, block, padded, cycle, model.precision, *self.reg)
         if made is not None:
-            self.reads.append(_Read(made[0], self.writes, made[1]))
+            # The host reads the outputs (valid, fresh, direction), not the count.
+            ready = made[0] - DECISION_READ + OUTPUT_READ
+            self.reads.append(_Read(ready, self.writes, made[1]))
             del self.reads[:-4]
 
     def _on_sweep(self, model):
