@@ -3,8 +3,11 @@
 The array starts from the map given; the robot starts at ``--start`` at once and is steered by
 the decision module (:mod:`sim.planning.robot` says how, and when it acts); ``--world`` is the
 true environment, whose differences from the map the robot's sensor finds within ``--sensor``
-cells and sends as events. ``--sim golden`` runs the loop on the golden model. Outputs:
-``summary.json``, ``trajectory.csv``, ``run.png`` and ``run.gif``
+cells and sends as events. ``--sim golden`` runs the loop on the golden model;
+``--sim icarus|verilator`` runs it too, then the same controller on the generated design
+through the host bus (:mod:`sim.hardware.robot_bench`), and holds the two against each other:
+trajectory, every event, the array's counters and values at its end (exit status 1 when they
+differ). Outputs: ``summary.json``, ``trajectory.csv``, ``run.png`` and ``run.gif``
 (:func:`sim.planning.outputs.write_run_outputs`).
 """
 
@@ -12,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -21,13 +25,15 @@ from gen.options import (Staging, UsageError, add_config_args, add_events_arg, a
 from hdl.params import CLOCK_MHZ
 from sim import golden
 from sim.maps import MapError, coarsen, load_map
+from sim.hardware.robot_bench import MIN_PERIOD, compare_loop, run_robot_hardware
+from sim.hardware.runner import SimulationError
 from sim.planning.outputs import write_run_outputs
-from sim.planning.robot import (DEFAULT_SENSOR, DEFAULT_SPEED, RobotLoop, run_scenarios,
-                                run_summary)
+from sim.planning.robot import (DEFAULT_SENSOR, DEFAULT_SPEED, RobotLoop, replay_to_end,
+                                run_scenarios, run_summary, tick_period)
 
 __all__ = ["add_run_parser", "cmd_run", "SIMS"]
 
-#: What ``--sim`` takes; only the golden model runs the loop so far.
+#: What ``--sim`` takes: the golden loop alone, or it and the generated design in cocotb.
 SIMS = ("golden", "icarus", "verilator")
 
 
@@ -52,7 +58,9 @@ def add_run_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--max-cycles", type=int, default=None, metavar="N",
                    help="stop the robot's clock here (default: 16 ticks per cell of the map, "
                         "plus 1000 iterations at pmax per cell for the array)")
-    p.add_argument("--sim", default="golden", help="golden (icarus, verilator: not yet)")
+    p.add_argument("--sim", default="golden",
+                   help="golden (the golden loop), or icarus / verilator: the golden loop and "
+                        "the generated design in cocotb, held against each other")
     add_config_args(p)
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("-q", "--quiet", action="store_true")
@@ -74,11 +82,16 @@ def cmd_run(args) -> int:
     """The command: check the input, run the loop, write."""
     if args.sim not in SIMS:
         raise UsageError(f"--sim {args.sim!r}: unknown; choose {', '.join(SIMS)}")
-    if args.sim != "golden":
-        raise UsageError(f"--sim {args.sim}: the hardware replay of the robot loop is not "
-                         "built yet; use --sim golden")
     if not args.speed > 0:
         raise UsageError(f"--speed {args.speed:g}: must be positive (cells per 1000 cycles)")
+    if args.sim != "golden":
+        if args.scen or args.events is not None:
+            raise UsageError(f"--sim {args.sim}: the hardware loop runs one start without "
+                             "--scen or --events; use --sim golden for those")
+        if tick_period(args.speed) < MIN_PERIOD:
+            raise UsageError(f"--speed {args.speed:g}: a tick every {tick_period(args.speed)} "
+                             f"cycles is shorter than the host needs on the bus ({MIN_PERIOD}); "
+                             f"at most {1000 * 0.25 / MIN_PERIOD:g} on --sim {args.sim}")
     if not args.sensor >= 0:
         raise UsageError(f"--sensor {args.sensor:g}: must not be negative")
     if args.max_cycles is not None and args.max_cycles < 1:
@@ -127,12 +140,51 @@ def cmd_run(args) -> int:
                           sensor=args.sensor, auto=choice.as_dict())
     # The array alone on the robot's map, for comparison with the drive.
     summary["plan_cycles"] = golden.GoldenModel(config, problem).run().cycles
+    diffs = []
+    if args.sim != "golden":
+        diffs = _hardware(args, config, problem, start, world_free, loop, run, summary)
     with staging as tmp:
         write_run_outputs(summary, run, inp.window, tmp)
     print(f"{'reached' if run.reached else 'not reached'}: {run.reason}; {run.time} cycles "
           f"({run.seconds:.3g} s at {CLOCK_MHZ} MHz), {len(run.events)} events, path "
           f"{run.length:.2f} cells; wrote {args.out}", file=sys.stderr)
-    return 0
+    if args.sim != "golden":
+        print("hardware and golden loop agree" if not diffs else "MISMATCH", file=sys.stderr)
+        for d in diffs:
+            print(f"  {d}", file=sys.stderr)
+    return 1 if diffs else 0
+
+
+def _hardware(args, config, problem, start, world_free, loop, run, summary) -> list[str]:
+    """The loop on the generated design; its comparison with the golden loop goes into
+    ``summary`` (``simulator``, ``match``, ``differences``, the array at its end, wall
+    times). Returns the differences."""
+    t0 = time.perf_counter()
+    final = replay_to_end(config, problem, run.events)
+    golden_seconds = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    try:
+        hw = run_robot_hardware(config, [dict(
+            problem=problem, start=start, world=world_free, period=loop.period,
+            step=loop.robot.step, sensor=loop.robot.sensor, max_cycles=loop.max_cycles)],
+            sim=args.sim, quiet=args.quiet)[0]
+    except SimulationError as exc:
+        raise UsageError(str(exc)) from None
+    seconds = time.perf_counter() - t0
+    diffs = compare_loop(run, final, hw)
+    summary.update({
+        "simulator": args.sim, "match": not diffs, "differences": diffs,
+        "compared": "trajectory, events (EVENT_CYCLE read back for the last of each tick), "
+                    "end, and the array run on to its end: status, precision, cycles, block "
+                    "iterations, sweeps, events applied, every value",
+        "final": {"status": hw["status"], "precision": hw["precision"],
+                  "cycles": hw["cycles"], "block_iterations": hw["block_iterations"],
+                  "sweeps": hw["sweeps"], "events_applied": hw["events_applied"]},
+        "event_cycles_read_back": hw["checked_event_cycles"],
+        "simulation_seconds": round(seconds, 2), "build_seconds": hw["build_seconds"],
+        "loop_seconds": hw["sim_seconds"], "golden_replay_seconds": round(golden_seconds, 2),
+    })
+    return diffs
 
 
 def _scenarios(args, inp) -> int:
