@@ -15,10 +15,13 @@ from hdl.params import HarmonicConfig
 from hdl.top import HarmonicTop
 from sim import golden
 from sim.hardware.amaranth_host import amaranth_session
+from sim.golden import bignum
 from sim.hardware.codec import Decision, cell_centre
+from sim.hardware.robot_bench import compare_loop, run_robot_hardware
 from sim.maps import generators, load_map, reachable
 from sim.planning.events import write_events
-from sim.planning.robot import RobotLoop, hide_obstacles, pass_decision, tick_period
+from sim.planning.robot import (RobotLoop, hide_obstacles, pass_decision, replay_to_end,
+                                tick_period)
 from sim.planning.trajectory import octile_distance
 
 MAPS = "examples/maps"
@@ -229,3 +232,80 @@ def test_decisions_are_readable_when_the_golden_loop_says():
     rtl = _rtl_decision_changes(config, problem, rx, ry, r.cycles)
     assert len(gold) > 10
     assert rtl == gold
+
+
+# -- the loop on the generated hardware (cocotb), bit for bit with the golden loop -------------
+def _loops(config, cases, sim):
+    """Golden loops and their hardware runs (one simulator process): per case, the golden
+    run, its array run on to the end, and the hardware's answers."""
+    golds, jobs = [], []
+    for world, known, goal, start, speed, sensor in cases:
+        problem = golden.prepare(known, [goal], config)
+        loop = RobotLoop(config, problem, start, world=world, speed=speed, sensor=sensor)
+        run = loop.run()
+        golds.append((run, replay_to_end(config, problem, run.events)))
+        jobs.append(dict(problem=problem, start=start, world=world, period=loop.period,
+                         step=loop.robot.step, sensor=sensor, max_cycles=loop.max_cycles))
+    return [(run, final, hw) for (run, final), hw in
+            zip(golds, run_robot_hardware(config, jobs, sim=sim))]
+
+
+def _assert_loop_equal(run, final, hw):
+    gold_traj = np.array([[s.cycle, s.x_fixed, s.y_fixed, *(s.direction or (0, 0))]
+                          for s in run.samples])
+    hw_traj = np.array([[c, x, y, dx or 0, dy or 0] for c, x, y, dx, dy in hw["samples"]])
+    assert np.array_equal(hw_traj, gold_traj)
+    assert hw["events"] == [[e.time, e.cycle, e.kind, e.x, e.y] for e in run.events]
+    assert (hw["reached"], hw["reason"], hw["time"]) == (run.reached, run.reason, run.time)
+    counters = ("status", "precision", "cycles", "block_iterations", "sweeps", "events_applied")
+    assert [hw[k] for k in counters] == [getattr(final, k) for k in counters]
+    assert np.array_equal(hw["values"], bignum.to_ints(final.values))
+    assert compare_loop(run, final, hw) == []
+
+
+def test_golden_and_hardware_loops_equal_with_a_hidden_obstacle():
+    """Two obstacles the robot's map lacks, seen while the array still computes: the design
+    driven by the host's controller does what the golden loop does, cycle for cycle."""
+    free = load_map(f"{MAPS}/two-rooms.txt").free
+    world = free.copy()
+    world[2, 9] = world[3, 4] = False
+    config = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(2, 3), pmax=32)
+    [(run, final, hw)] = _loops(config, [(world, free, (13, 4), (1, 1), 2.5, 3.0)], "icarus")
+    assert run.reached and len(run.events) == 2
+    # The events came while the array ran, and the design confirmed their cycles.
+    assert all(e.cycle < run.first_convergence for e in run.events)
+    assert hw["checked_event_cycles"] == 2
+    assert any(s.cycle < run.first_convergence for s in run.samples[1:])
+    _assert_loop_equal(run, final, hw)
+
+
+def _random_case(seed, shape=(12, 18), hide=6):
+    rng = np.random.default_rng(seed)
+    world = generators.random_obstacles(*shape, 0.2, seed=seed).free
+    ys, xs = np.nonzero(world)
+    i, j = rng.choice(len(xs), 2, replace=False)
+    goal, start = (int(xs[i]), int(ys[i])), (int(xs[j]), int(ys[j]))
+    known = hide_obstacles(world, hide, rng)
+    return world, known, goal, start, float(rng.choice([1.0, 2.5, 5.0])), 2.5
+
+
+@pytest.mark.slow
+def test_hardware_loops_equal_on_random_maps_and_a_bundled_map():
+    """Random 12x18 maps with hidden obstacles (events while running and while stopped, time
+    jumps, restarts), then lak105d with hidden obstacles on the demo's 12x18 array (Verilator)."""
+    config = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(2, 3), pmax=32)
+    cases = [c for c in map(_random_case, range(8))
+             if reachable(c[1], [c[2]])[c[3][1], c[3][0]]]
+    results = _loops(config, cases, "icarus")
+    for run, final, hw in results:
+        _assert_loop_equal(run, final, hw)
+    assert sum(len(run.events) for run, _, _ in results) >= 8
+    world = load_map(f"{MAPS}/movingai/lak105d.map").free
+    big = HarmonicConfig(array=(12, 18), cluster=(3, 6), blocks=(3, 2), pmax=64)
+    rng = np.random.default_rng(5)
+    cases = []
+    for _ in range(2):
+        goal, start = _far_pair(world & reachable(world, [(24, 8)]), rng)
+        cases.append((world, hide_obstacles(world, 10, rng), goal, start, 2.5, 3.0))
+    for run, final, hw in _loops(big, cases, "verilator"):
+        _assert_loop_equal(run, final, hw)
