@@ -43,7 +43,8 @@ from sim.golden import bignum
 from sim.hardware.codec import Decision, Status, event_word
 from sim.hardware.host import HardwareError, HostSession
 from sim.hardware.runner import ROOT, SimulationError, build, default_simulator, simulator_env
-from sim.planning.robot import (BUS_READ_LATENCY, EVENT_PUSH, TICK_READS, WRITES_AT, Robot,
+from sim.planning.controller import Robot
+from sim.planning.robot import (BUS_READ_LATENCY, EVENT_PUSH, TICK_READS, WRITES_AT,
                                 stopped_event_cycle)
 
 __all__ = ["robot_job", "run_robot_hardware", "compare_loop", "job_problem", "FRESH_BIT",

@@ -7,20 +7,24 @@ regular *ticks* of the clock:
 - it senses the cells within ``sensor`` cells of its position (cell centres): a cell that is
   an obstacle in the true world but not in the robot's map becomes a ``set_obstacle`` event,
   a cell free in the world but blocked in the map a ``clear_obstacle`` event, sent at once;
-- it reads the latest decision of the decision module and, if that decision was computed
-  after its last move (from a pass that started after the position was written), moves
+- it reads the latest decision of the decision module and, if that decision is fresh
+  (computed by a pass that started after the last position write), moves
   ``step`` cells along it (the speed ``V`` cells per 1,000 cycles sets the tick period), or
   slides along the larger component where the step would enter a known obstacle (never into
   one, never cutting a corner); it then writes its new fixed-point position.
 
-Timing (``docs/architecture.md``): while the array runs, the robot's clock is the cycle
-counter (plus the time the array spent stopped before); a decision of a pass that starts at
-counter ``S`` can be read from ``S + p + DECISION_READ`` on; an event sent at counter ``t``
-enters the event FIFO with cycle ``t``; a position written at ``t`` is used by the passes
-that start after ``t``. When the array is stopped, the controller asks for a decision on
-request at each tick (the read-only pass), and time jumps from tick to tick (no idle clock is
-simulated); an event then restarts the array at the cycle count it stopped at. File events
-(``--events``) are given in the robot's clock.
+Timing (``docs/architecture.md``, Robot in the loop): the robot's clock is the cycle counter
+plus the time jumped over while the array was stopped. A tick at counter ``t`` is the bus
+schedule of the hardware's host (``sim/hardware/robot_bench.py``): reads of ``TICK_READS`` at
+``t``, ``t + 1``, ``t + 2``, writes from ``t + WRITES_AT`` (the events, then the position).
+A pass over the robot's block that starts at counter ``S`` uses the position written before
+``S``; its outputs are read from ``S + p + OUTPUT_READ`` on, and they are *fresh* (the robot
+moves on them) if no position write came since ``S``. The loop runs each tick as a generator
+of its actions' cycles, done once the golden model has passed them, so decisions, events and
+position writes meet the model in the design's order. When the array is stopped, the
+controller asks for a decision on request at each tick (the read-only pass), and time jumps
+from tick to tick (no idle clock is simulated); its events restart the array at the cycle
+count it stopped at. File events (``--events``) are given in the robot's clock.
 
 The loop ends when the robot's node is a goal (``reached``), when it can no longer move while
 the array is stopped (no direction, or every move blocked), or at ``max_cycles``.
@@ -41,21 +45,18 @@ from hdl.top import WINDOW_LATENCY
 from sim import golden
 from sim.golden import bignum
 from sim.golden.decision import decide, position
+from sim.planning.controller import DEFAULT_SENSOR, STEP, Robot
 from sim.planning.trajectory import octile_distance
 
 __all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "OUTPUT_READ", "TICK_READS",
            "BUS_READ_LATENCY", "WRITES_AT", "EVENT_PUSH", "tick_period", "Sample",
-           "SeenEvent", "Frame", "RobotRun", "Robot", "RobotLoop", "stopped_event_cycle",
+           "SeenEvent", "Frame", "RobotRun", "RobotLoop", "stopped_event_cycle",
            "default_max_cycles", "replay_to_end", "run_summary", "hide_obstacles",
            "run_scenarios", "window_decision", "pass_decision"]
 
-#: Cells the robot moves per tick (the tick period follows from the speed).
-STEP = 0.25
 #: Default speed in cells per 1,000 clock cycles: a small wheeled robot at 0.5 m/s on 5 cm
 #: cells is 10 cells/s, at 150 MHz 6.67e-5 cells per 1,000 cycles (a tick every 25 ms).
 DEFAULT_SPEED = 10.0 / (CLOCK_MHZ * 1e6) * 1000
-#: Default sensor range in cells.
-DEFAULT_SENSOR = 3.0
 #: Cycles from a pass's first cycle to the first one in which a host read returns its
 #: decision's outputs (``DECISION`` valid and fresh, ``DIRECTION``), less the precision: the
 #: window's registers, then the last bit (``p - 1`` cycles after the first) and the decision
@@ -219,117 +220,6 @@ def pass_decision(config: HarmonicConfig, block: int, padded: np.ndarray, cycle:
 
 class _Stop(Exception):
     """The robot is done (raised from the model's hooks to end its run there)."""
-
-
-class Robot:
-    """The robot and what its controller knows: the host software of the loop, the same on
-    the golden model (:class:`RobotLoop`) and on the hardware (``sim/hardware/robot_bench.py``).
-
-    Parameters
-    ----------
-    problem : golden.Problem
-        The map the array starts from: the robot's map (outside the grid: obstacle).
-    start : (int, int)
-        Start cell (the robot starts at its centre).
-    world : ndarray of bool, optional
-        Free cells of the true world (grid-sized); default the map itself.
-    step : float
-        Cells per move.
-    sensor : float
-        Range of the sensor in cells.
-    """
-
-    def __init__(self, problem: golden.Problem, start, *, world=None, step: float = STEP,
-                 sensor: float = DEFAULT_SENSOR):
-        rows, cols = problem.map_shape
-        env = problem.const.shape
-        self.blocked = problem.const & ~problem.sat
-        self.goal = problem.const & problem.sat
-        self.world = ~self.blocked
-        if world is not None:
-            self.world = np.zeros(env, dtype=bool)
-            self.world[:rows, :cols] = world
-        self.map_shape = (rows, cols)
-        self.step = step
-        self.sensor = float(sensor)
-        self.x = start[0] * _ONE + _ONE // 2
-        self.y = start[1] * _ONE + _ONE // 2
-
-    @property
-    def node(self) -> tuple[int, int]:
-        return self.x >> POSITION_FRACTION, self.y >> POSITION_FRACTION
-
-    def at_goal(self) -> bool:
-        x, y = self.node
-        return bool(self.goal[y, x])
-
-    def known_event(self, kind: str, x: int, y: int) -> None:
-        """A goal/obstacle change the host sends from a file: the robot's map follows it."""
-        if kind == "set_goal":
-            self.goal[y, x], self.blocked[y, x] = True, False
-        elif kind == "clear_goal":
-            self.goal[y, x] = False
-        elif kind == "set_obstacle":
-            self.goal[y, x], self.blocked[y, x] = False, True
-        elif kind == "clear_obstacle":
-            self.blocked[y, x] = False
-
-    def _free(self, x_fixed: int, y_fixed: int) -> bool:
-        rows, cols = self.map_shape
-        cx, cy = x_fixed >> POSITION_FRACTION, y_fixed >> POSITION_FRACTION
-        if not (0 <= cx < cols and 0 <= cy < rows) or x_fixed < 0 or y_fixed < 0:
-            return False
-        if self.blocked[cy, cx]:
-            return False
-        x, y = self.node
-        # No corner cutting through a diagonal obstacle.
-        return (cx, cy) == (x, y) or cx == x or cy == y or not (
-            self.blocked[y, cx] and self.blocked[cy, x])
-
-    def move(self, dx: int, dy: int) -> bool:
-        """One step along ``(dx, dy)`` (or a slide along its larger component); False if
-        every try enters a known obstacle or the direction is zero."""
-        norm = math.hypot(dx, dy)
-        if norm == 0:
-            return False
-        sx = round(self.step * dx / norm * _ONE)
-        sy = round(self.step * dy / norm * _ONE)
-        size = round(self.step * _ONE)
-        slides = sorted([(abs(sx), (int(math.copysign(size, sx)), 0)),
-                         (abs(sy), (0, int(math.copysign(size, sy))))], key=lambda c: -c[0])
-        tries = [(sx, sy)] + [mv for magnitude, mv in slides if magnitude > 0]
-        for mx, my in tries:
-            if (mx or my) and self._free(self.x + mx, self.y + my):
-                self.x, self.y = self.x + mx, self.y + my
-                return True
-        return False
-
-    def sense(self) -> list[tuple[str, int, int]]:
-        """Cells within the sensor's range that differ between the world and the map (the
-        map then follows the world); the robot never reports a goal it knows as obstacle."""
-        rows, cols = self.map_shape
-        px, py = self.x / _ONE, self.y / _ONE
-        r = self.sensor
-        out = []
-        for cy in range(max(0, int(py - r) - 1), min(rows, int(py + r) + 2)):
-            for cx in range(max(0, int(px - r) - 1), min(cols, int(px + r) + 2)):
-                if (cx + 0.5 - px) ** 2 + (cy + 0.5 - py) ** 2 > r * r:
-                    continue
-                if self.world[cy, cx] and self.blocked[cy, cx]:
-                    self.blocked[cy, cx] = False
-                    out.append(("clear_obstacle", cx, cy))
-                elif not self.world[cy, cx] and not self.blocked[cy, cx] \
-                        and not self.goal[cy, cx]:
-                    self.blocked[cy, cx] = True
-                    out.append(("set_obstacle", cx, cy))
-        return out
-
-    def no_move_reason(self, valid: bool) -> str:
-        x, y = self.node
-        if not valid:
-            return (f"cannot move: no direction at {x},{y} (no ascent of the potential: no "
-                    "path to a goal in the map as known)")
-        return f"cannot move: every step from {x},{y} enters a known obstacle"
 
 
 def stopped_event_cycle(stopped: int, index: int) -> int:
@@ -513,6 +403,10 @@ class RobotLoop:
     # -- hooks of the running model -------------------------------------------------------
     def _on_boundary(self, model):
         self._catch_up(model.cycles)
+        # The design's held FIFOs keep EVENT_FIFO_DEPTH events each; one more would be lost.
+        if max(len(model.held_raise), len(model.held_lower)) > EVENT_FIFO_DEPTH:
+            raise RuntimeError(f"the robot's events would overflow a held event FIFO of the "
+                               f"design ({EVENT_FIFO_DEPTH}) at cycle {model.cycles}")
 
     def _on_pass(self, model, block, padded, cycle):
         self._catch_up(cycle)
