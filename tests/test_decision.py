@@ -279,3 +279,39 @@ def test_constructor_checks(args, kwargs, error, match):
 def test_verilog():
     text = verilog.convert(Decision(CONFIG), name="decision")
     assert "module decision" in text
+
+
+def _fresh_run(start_fresh, moved_at, p=8):
+    """One stream with ``start_fresh``, ``moved`` high in cycle ``moved_at`` (from the
+    start); ``fresh`` at ``done`` and two cycles after a write that follows it."""
+    dut = Decision(CONFIG)
+    out = {}
+
+    async def testbench(ctx):
+        ctx.set(dut.precision, p)
+        for cycle in range(p + DECISION_LATENCY + 6):
+            ctx.set(dut.start, cycle == 0)
+            ctx.set(dut.start_fresh, start_fresh if cycle == 0 else 0)
+            ctx.set(dut.h, 0)
+            ctx.set(dut.e, 1)
+            ctx.set(dut.moved, cycle == moved_at or cycle == p + DECISION_LATENCY + 3)
+            if ctx.get(dut.done):
+                out["done"] = (bool(ctx.get(dut.valid)), ctx.get(dut.fresh))
+            await ctx.tick()
+        out["after"] = ctx.get(dut.fresh)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(testbench)
+    sim.run()
+    return out["done"], out["after"]
+
+
+@pytest.mark.parametrize("start_fresh, moved_at, fresh", [
+    (1, None, 1), (0, None, 0), (1, 0, 0), (1, 5, 0), (1, 8 + DECISION_LATENCY - 2, 0),
+], ids=["no-write", "pass-began-before-a-write", "write-at-start", "write-in-stream",
+        "write-before-done"])
+def test_rtl_fresh_until_a_position_write(start_fresh, moved_at, fresh):
+    """``fresh`` says no position write came since the pass began; a write clears it."""
+    (valid, got), after = _fresh_run(start_fresh, moved_at)
+    assert valid and (got, after) == (fresh, 0)

@@ -155,6 +155,7 @@ def test_run_outputs(tmp_path):
     (["--start", "1,1", "--world", f"{MAPS}/room-3x3.txt"], "must be the same size"),
     (["--start", "1,1", "--speed", "0"], "--speed 0: must be positive"),
     (["--start", "1,1", "--sim", "modelsim"], "--sim 'modelsim': unknown"),
+    (["--start", "1,1", "--sim", "icarus", "--speed", "20"], "shorter than the host needs"),
 ])
 def test_bad_input_one_line_exit_2(tmp_path, args, message):
     out = tmp_path / "out"
