@@ -27,7 +27,8 @@ _ONE = 1 << POSITION_FRACTION
 
 class Robot:
     """The robot and what its controller knows: the host software of the loop, the same on
-    the golden model (:class:`RobotLoop`) and on the hardware (``sim/hardware/robot_bench.py``).
+    the golden model (:class:`sim.planning.robot.RobotLoop`) and on the hardware
+    (:func:`sim.hardware.robot_bench.robot_job`).
 
     Parameters
     ----------
