@@ -100,7 +100,11 @@ class Cluster(wiring.Component):
         ctrl, node_ctrl, host = self.ctrl, self.ctrl.node, self.host
 
         # -- RAM: port A reads at raddr, port B reads and writes at waddr ------------------
-        m.submodules.ram = mem = memory.Memory(shape=RAM_WIDTH, depth=RAM_DEPTH, init=[])
+        # ``no_rw_check``: no read that meets a write to its word is ever used (port B reads
+        # the word it writes; tests/test_collisions.py checks the rest). Without it Yosys
+        # keeps "old data" across the ports on the ECP5 by doubling the RAM (two DP16KD).
+        m.submodules.ram = mem = memory.Memory(shape=RAM_WIDTH, depth=RAM_DEPTH, init=[],
+                                               attrs={"no_rw_check": 1})
         self.memory = mem
         rd = mem.read_port()
         wr = mem.write_port()

@@ -29,8 +29,9 @@ def _problem(config, seed=1, middle=True):
     return golden.prepare(grid.free, [(int(xs[i]), int(ys[i]))], config)
 
 
-def rtl_run(config, problem, events=()):
-    """Load, start, (events at given clocks), wait, read everything back."""
+def rtl_run(config, problem, events=(), monitor=None):
+    """Load, start, (events at given clocks), wait, read everything back; ``monitor(sim)``
+    may add processes to the simulator before it runs."""
     dut = HarmonicTop(config)
     out = {}
 
@@ -56,6 +57,8 @@ def rtl_run(config, problem, events=()):
     sim = Simulator(dut)
     sim.add_clock(1e-8)
     sim.add_testbench(bench)
+    if monitor is not None:
+        monitor(sim)
     sim.run()
     return out
 
