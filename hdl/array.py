@@ -23,7 +23,7 @@ from amaranth.lib.wiring import In, Out
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
-from hdl.params import HarmonicConfig
+from hdl.params import FLAG_OR_FANIN, HarmonicConfig
 
 __all__ = ["ArrayDatapath", "Array"]
 
@@ -53,9 +53,13 @@ class ArrayDatapath(wiring.Component):
         Word access to the RAM of cluster ``host.cluster``; ``host.we`` must only be high
         while the control is stopped (:class:`Array` and the top gate it).
     changed : Out(1)
-        OR of all changed flags (the paper's Early).
+        OR of all changed flags (the paper's Early), through a pipelined OR tree: what the
+        nodes held ``config.flag_latency`` cycles before.
     stuck : Out(1)
-        OR of all stuck flags (the paper's Cvg).
+        OR of all stuck flags (the paper's Cvg), through the same tree.
+    cluster_changed : Out(n_clusters)
+        Every cluster's OR of its changed flags, combinational (the one-block
+        :class:`Array` reports the flags of the cycle itself).
     north_in, south_in : In(cols)
         Bits of the border nodes above and below the array (0 when undriven: obstacle).
     west_in, east_in : In(rows)
@@ -89,6 +93,7 @@ class ArrayDatapath(wiring.Component):
             "west_w": Out(R),
             "east_w": Out(R),
             "bits": Out(R * C),
+            "cluster_changed": Out(config.n_clusters),
         })
         gr, gc = config.cluster_grid
         #: Cluster components, ``clusters[i][j]``.
@@ -151,9 +156,28 @@ class ArrayDatapath(wiring.Component):
         m.d.comb += [
             host.rdata.eq(ValueArray(cl.host.rdata for cl in flat)[sel_q]),
             host.stuck.eq(ValueArray(cl.stuck_map for cl in flat)[host.cluster]),
-            self.changed.eq(Cat(cl.changed for cl in flat).any()),
-            self.stuck.eq(Cat(cl.stuck for cl in flat).any()),
+            self.cluster_changed.eq(Cat(cl.changed for cl in flat)),
         ]
+
+        # -- Early and Cvg: pipelined OR trees ----------------------------------------------
+        # 4752 flags in one combinational OR would be a dozen LUT levels and a chip-wide net
+        # into the control's next state. One register per cluster, then stages of
+        # FLAG_OR_FANIN inputs: `flag_latency` cycles, which the control waits for.
+        for name in ("changed", "stuck"):
+            level = [getattr(cl, name) for cl in flat]
+            stage = 0
+            while True:
+                regs = [Signal(name=f"{name}_or_{stage}_{i}") for i in range(
+                    -(-len(level) // FLAG_OR_FANIN) if stage else len(level))]
+                for i, reg in enumerate(regs):
+                    group = (level[i * FLAG_OR_FANIN:(i + 1) * FLAG_OR_FANIN] if stage
+                             else [level[i]])
+                    m.d.sync += reg.eq(Cat(*group).any())
+                level, stage = regs, stage + 1
+                if len(level) == 1:
+                    break
+            assert stage == self.config.flag_latency
+            m.d.comb += getattr(self, name).eq(level[0])
         return m
 
 
@@ -248,7 +272,7 @@ class Array(wiring.Component):
         # nodes clear their changed flags at the end of that cycle, and benches wait for
         # iter_end's rising edge, which must not glitch.
         with m.If(ctl.bus.node.latch):
-            m.d.sync += self.changed.eq(dp.changed)
+            m.d.sync += self.changed.eq(dp.cluster_changed.any())
         m.d.sync += self.iter_end.eq(ctl.bus.node.latch)
 
         # -- host word access, while the control is stopped ----------------------------------

@@ -8,15 +8,20 @@ Sequence of a run (the FSM's states)::
     START      not counted: counters to 0, first level, clear pass from block 0
     E0 E1 E2   block entry: Sat word, flag word, first read address (BLOCK_ENTER_CYCLES)
     PASS       p + 2 cycles: the clear pass of a block (Sat/0 to every value word) or an
-               iteration; the cycle after an iteration decides (early stop: no node changed,
-               or I iterations done)
+               iteration; cycle ``flag_latency`` of the next iteration decides (early stop:
+               no node changed, or I iterations done), when the nodes' changed flags of
+               cycle 0 have come through the array's pipelined OR tree
     LEVEL      1 cycle: precision = schedule[level], a rising phase, the first sweep
     BOUNDARY   before every visit: a due event is applied (raising, rising phase) or held
                (HOLD_CYCLES); with none left, this cycle is E0 of the visit
     SWEEP_END  1 cycle: converged? then held events, completion, next level or restart
     HELD_RAISE, HELD_LOWER   held events applied at a converged sweep, one after the other
     DONE       counters stop; an event restarts the run at the current precision
-    READ_E0 .. READ_PASS     when stopped: one read-only pass over the robot's block
+    READ_SETUP .. READ_PASS  when stopped: one read-only pass over the robot's block
+
+Every RAM address on the bus comes from registers: the block base is a register stepped by
+``pmax + 1`` from block to block (and looked up in a table of constants for the robot's block),
+never a product (``docs/architecture.md``, Timing).
 
 Events are applied by :class:`hdl.events.EventEngine` (3 + 2 * (pmax + 1) cycles). The state
 that takes an event is the engine's take cycle; the control then waits in a state named after
@@ -67,13 +72,20 @@ class Control(wiring.Component):
     Members
     -------
     bus : Out(ControlBus)
-        Base, precision and strobes to the clusters and the border nodes.
+        Base, precision and strobes to the clusters and the border nodes, registered:
+        ``config.BUS_LATENCY`` cycle after the FSM state that issues them (so are
+        ``block_row``, ``block_col``, ``block``, ``border_write``, ``border_clear`` and
+        ``pass_start``).
     block_row, block_col : Out
-        Raster position of the block on the bus (for the border nodes and the decision).
+        Raster position of the block on the bus (for the border nodes).
+    block : Out
+        Raster index of the block on the bus (for the decision window).
     border_write, border_clear : Out(1)
         Border RAMs: write the neighbours' slots in this pass; clear the own slot.
     changed, stuck : In(1)
-        OR of the nodes' changed flags (valid in the decision cycle) and stuck flags.
+        OR of the nodes' changed and stuck flags through the array's OR tree: what the nodes
+        held ``config.flag_latency`` cycles before (the nodes run ``BUS_LATENCY`` cycles
+        behind the FSM).
     ram : Out(ArrayHostLink)
         Word access to the cluster RAMs for events (the top gives it to the host when idle).
     ram_active : Out(1)
@@ -83,7 +95,7 @@ class Control(wiring.Component):
     decide : In(1)
         When stopped: run one read-only pass over ``robot_block`` (fresh decision).
     robot_block : In
-        Block of the robot (for ``decide``).
+        Block of the robot (for ``decide``; registered by the top).
     event, event_valid : In
         An event (:class:`hdl.events.EventLayout`) pushed into the incoming FIFO.
     event_ready : Out(1)
@@ -100,6 +112,9 @@ class Control(wiring.Component):
         Current precision and level index.
     cycles, block_iterations, sweeps, events : Out
         Counters (:data:`COUNTER_WIDTHS`).
+    pass_cut : Out(1)
+        The speculative pass that follows a visit's last iteration is cut here (its
+        decision, if one started, is not a decision of the block).
     pass_start : Out(1)
         Cycle 0 of an iteration (or read-only pass) of block ``block_row/col``.
     stopped : Out(1)
@@ -113,6 +128,7 @@ class Control(wiring.Component):
             "bus": Out(ControlBus(config)),
             "block_row": Out(range(max(2, br))),
             "block_col": Out(range(max(2, bc))),
+            "block": Out(range(max(2, config.n_blocks))),
             "border_write": Out(1),
             "border_clear": Out(1),
             "changed": In(1),
@@ -140,6 +156,7 @@ class Control(wiring.Component):
             "sweeps": Out(COUNTER_WIDTHS["sweeps"]),
             "events": Out(COUNTER_WIDTHS["events"]),
             "pass_start": Out(1),
+            "pass_cut": Out(1),
             "stopped": Out(1),
             "levels": Out(config.precision_width).array(MAX_LEVELS),
             "n_levels": Out(range(MAX_LEVELS + 1)),
@@ -148,7 +165,17 @@ class Control(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         c = self.config
-        bus, node = self.bus, self.bus.node
+        # The FSM and the counters drive `pre`; the bus and every output that the datapath
+        # reads in step with it are registered once (BUS_LATENCY): the strobes leave the
+        # control from flip-flops, not from its next-state logic, before they fan out to
+        # every node and RAM.
+        pre = ControlBus(c).create(path=("pre",))
+        bus, node = pre, pre.node
+        for (_, _, out), (_, _, value) in zip(ControlBus(c).flatten(self.bus),
+                                              ControlBus(c).flatten(pre)):
+            m.d.sync += out.eq(value)
+        pass_start = Signal()
+        pass_cut = Signal()
         pw, wpb = c.precision_width, c.words_per_block
 
         # -- schedule register file ------------------------------------------------------
@@ -183,12 +210,24 @@ class Control(wiring.Component):
         block_iterations = Signal(COUNTER_WIDTHS["block_iterations"])
         sweeps = Signal(COUNTER_WIDTHS["sweeps"])
         events = Signal(COUNTER_WIDTHS["events"])
+        base = Signal(c.address_width)           # block * (pmax + 1), kept in step with block
+        # Block bases of the robot's block: a table of constants, not a multiplier.
+        bases = ValueArray(Signal(c.address_width, init=b * wpb, name=f"block_base_{b}")
+                           for b in range(max(2, c.n_blocks)))
+        # The decision cycle: cycle `flag_latency` of the pass after an iteration, when the
+        # OR tree shows the changed flags the nodes held in its cycle 0.
+        decide_k = c.BUS_LATENCY + c.flag_latency
+
+        # The pass's precision and last cycle as registers: they change at least two cycles
+        # before a pass uses them (a block entry lies between), and comparing `k` with a
+        # register is shorter than with a sum.
+        pass_p = Signal(pw, init=c.pmax)
+        k_last = Signal.like(k, init=c.pmax + 1)
+        m.d.sync += [pass_p.eq(Mux(clearing, c.pmax, p)), k_last.eq(pass_p + 1)]
 
         m.d.comb += [
-            bus.base.eq(block * wpb),
-            bus.precision.eq(Mux(clearing, c.pmax, p)),
-            self.block_row.eq(brow),
-            self.block_col.eq(bcol),
+            bus.base.eq(base),
+            bus.precision.eq(pass_p),
             self.status.eq(status),
             self.rising.eq(rising),
             self.stuck_any.eq(stuck_any),
@@ -198,8 +237,15 @@ class Control(wiring.Component):
             self.block_iterations.eq(block_iterations),
             self.sweeps.eq(sweeps),
             self.events.eq(events),
+        ]
+        m.d.sync += [
+            self.block.eq(block),
+            self.block_row.eq(brow),
+            self.block_col.eq(bcol),
             self.border_clear.eq(clearing),
             self.border_write.eq(~reading),
+            self.pass_start.eq(pass_start),
+            self.pass_cut.eq(pass_cut),
         ]
 
         counting = Signal()                      # this cycle counts in `cycles`
@@ -217,12 +263,12 @@ class Control(wiring.Component):
 
         # -- blocks in raster order ---------------------------------------------------------
         def goto_block(b, row, col):
-            return [block.eq(b), brow.eq(row), bcol.eq(col)]
+            return [block.eq(b), brow.eq(row), bcol.eq(col), base.eq(b * wpb)]
 
         def next_block():
             last_col = bcol == c.blocks[1] - 1
             return [block.eq(block + 1), bcol.eq(Mux(last_col, 0, bcol + 1)),
-                    brow.eq(Mux(last_col, brow + 1, brow))]
+                    brow.eq(Mux(last_col, brow + 1, brow)), base.eq(base + wpb)]
 
         def start_sweep():
             return goto_block(0, 0, 0) + [sweep_changed.eq(0), sweep_stuck.eq(0)]
@@ -265,7 +311,7 @@ class Control(wiring.Component):
                 with m.If(self.start):
                     m.next = "START"
                 with m.Elif(self.decide):
-                    m.next = "READ_E0"
+                    m.next = "READ_SETUP"
 
             with m.State("START"):
                 # Not counted: the run's cycle 0 is the first clear cycle.
@@ -307,16 +353,19 @@ class Control(wiring.Component):
             # -- a pass: p + 2 cycles; the cycle after an iteration decides ----------------
             with m.State("PASS"):
                 m.d.comb += counting.eq(1)
-                decide = (k == 0) & (its != 0) & ~clearing
+                decide = (k == decide_k) & (its != 0) & ~clearing
+                # After the I-th iteration the pass runs on only until the decision: it must
+                # not write (a stable block may write, it writes back what it holds).
+                last = (its == c.iters) & ~clearing
                 m.d.comb += [
                     node.bit.eq((k < p) & ~clearing),
                     node.first.eq(k == 0),
-                    node.write.eq(k >= 2),
-                    bus.restart.eq(k == bus.precision + 1),
-                    node.latch.eq(decide),
-                    self.pass_start.eq((k == 0) & ~clearing),
+                    node.write.eq((k >= 2) & ~last),
+                    bus.restart.eq(k == k_last),
+                    node.latch.eq((k == 0) & (its != 0) & ~clearing),
+                    pass_start.eq((k == 0) & ~clearing),
                 ]
-                with m.If(k == bus.precision + 1):
+                with m.If(k == k_last):
                     m.d.sync += k.eq(0)
                     with m.If(clearing):
                         # Clear pass done: next block, or the first level.
@@ -336,6 +385,7 @@ class Control(wiring.Component):
                         with m.If(self.changed):
                             m.d.sync += sweep_changed.eq(1)
                     with m.If(~self.changed | (its == c.iters)):
+                        m.d.comb += pass_cut.eq(1)
                         with m.If(last_block):
                             m.next = "SWEEP_END"
                         with m.Else():
@@ -411,15 +461,18 @@ class Control(wiring.Component):
                 with m.Elif(self.start):
                     m.next = "START"
                 with m.Elif(self.decide):
-                    m.next = "READ_E0"
+                    m.next = "READ_SETUP"
 
             # -- read-only pass over the robot's block (decision when stopped) ---------------
-            with m.State("READ_E0"):
-                m.d.comb += bus.enter.eq(1)
+            with m.State("READ_SETUP"):
+                # Not counted: the robot's block and its base into the registers.
                 m.d.sync += [reading.eq(1), k.eq(0), block.eq(self.robot_block),
                              brow.eq(self.robot_block // c.blocks[1]),
-                             bcol.eq(self.robot_block % c.blocks[1])]
-                m.d.comb += bus.base.eq(self.robot_block * wpb)
+                             bcol.eq(self.robot_block % c.blocks[1]),
+                             base.eq(bases[self.robot_block])]
+                m.next = "READ_E0"
+            with m.State("READ_E0"):
+                m.d.comb += bus.enter.eq(1)
                 m.next = "READ_E1"
             with m.State("READ_E1"):
                 m.d.comb += node.load_sat.eq(1)
@@ -429,8 +482,8 @@ class Control(wiring.Component):
                 m.next = "READ_PASS"
             with m.State("READ_PASS"):
                 m.d.comb += [node.bit.eq(k < p), node.first.eq(k == 0),
-                             self.pass_start.eq(k == 0)]
-                with m.If(k == p + 1):
+                             pass_start.eq(k == 0)]
+                with m.If(k == k_last):
                     m.d.sync += [k.eq(0), reading.eq(0)]
                     m.next = "STOPPED"
                 with m.Else():

@@ -16,13 +16,15 @@ A cleared goal starts at the top so that the run falls from above, a cleared obs
 that it rises from below (the rule of SPEC section 2 needs the values on one side of their
 update). The Sat word is a value word (bit ``pmax - 1``), so a goal's Sat bit is set with it.
 
-Timing: ``HarmonicConfig.event_cycles()`` = 3 + 2 * (pmax + 1) cycles::
-
-    take    (IDLE, ``take`` high) read the flag word
-    FLAG    read the Sat word; the flag word's bit arrives
-    SAT     the Sat word's bit arrives
-    READ    read word w, w = 0 .. pmax              \\ pmax + 1 times
-    WRITE   write word w with the node's bit set    /  (``done`` in the last, w = pmax)
+Timing: ``HarmonicConfig.event_cycles()`` cycles, t = 0 the take cycle. The RAM port's
+address, write strobe and data are registers, staged ``BUS_LATENCY`` times more like the
+control bus, and the word read is registered before it is modified: what the engine sets in
+cycle t reaches the RAM in t + 1 + d (d = ``BUS_LATENCY``) and a word read comes back in
+t + 3 + d. The flag and Sat words are read first (set at t = 0, 1), then word w is read
+(set at 2 + 2w, even) and written (set at 5 + d + hold + 2w, odd, ``hold`` in 0, 1), so they
+never meet at the port; ``done`` is high when the RAM writes the flag word (w = pmax), in the
+last cycle. With d = 1: 8 + 2 * (pmax + 1) cycles (3 + 2 * (pmax + 1) before the port was
+registered).
 
 Which events are taken, when, and where the run goes afterwards is the control's rule
 (:class:`hdl.control.Control`); the engine only applies the one event it is given.
@@ -54,7 +56,9 @@ class EventLayout(data.StructLayout):
     """An event as the control stores it: command and node location.
 
     Fields: ``kind`` (2 bits, :data:`EVENT_CODES`), ``block``, ``cluster`` (raster index in
-    the array) and ``bit`` (node in the cluster word).
+    the array), ``bit`` (node in the cluster word) and ``top``, the address of the block's
+    flag word ``block * (pmax + 1) + pmax``, computed where the event enters (the top) so
+    that no product lies on a path into the RAM addresses.
     """
 
     def __init__(self, config: HarmonicConfig):
@@ -64,6 +68,7 @@ class EventLayout(data.StructLayout):
             "block": range(max(2, config.n_blocks)),
             "cluster": range(max(2, config.n_clusters)),
             "bit": range(RAM_WIDTH),
+            "top": config.address_width,
         })
 
 
@@ -113,12 +118,28 @@ class EventEngine(wiring.Component):
         ev = Signal(EventLayout(c))              # the event being applied
         const = Signal()                         # the node's flags, as read before the change
         sat = Signal()
-        word = Signal(range(wpb + 1))            # word offset of the read-modify-write
-        base = Signal(c.address_width)
-        m.d.comb += [base.eq(ev.block * wpb), ram.cluster.eq(ev.cluster)]
-        node_bit = ram.rdata.bit_select(ev.bit, 1)
+        # What the RAM port sees comes from registers (set the cycle before), and what it
+        # returns is registered before it is used: no path runs from the RAM through the
+        # array's read multiplexer and back into every RAM in one cycle.
+        addr = Signal(c.address_width)
+        we = Signal()
+        wdata = Signal(RAM_WIDTH)
+        rdata = Signal(RAM_WIDTH)                # the word read two cycles ago
+        m.d.sync += rdata.eq(ram.rdata)
+        # The port goes through as many more register stages as the control bus does
+        # (BUS_LATENCY), so the RAMs see the engine's accesses in the order the control
+        # issued them relative to the passes; the schedule below is shifted by as much.
+        port = (addr, we, wdata)
+        for i in range(c.BUS_LATENCY):
+            staged = tuple(Signal.like(sig, name=f"{sig.name}_stage_{i}") for sig in port)
+            m.d.sync += [a.eq(b) for a, b in zip(staged, port)]
+            port = staged
+        m.d.comb += [ram.cluster.eq(ev.cluster), ram.addr.eq(port[0]), ram.we.eq(port[1]),
+                     ram.wdata.eq(port[2])]
+        node_bit = rdata.bit_select(ev.bit, 1)
 
         # -- the node's new bit in word `word` (the table of the module docstring) ---------
+        word = Signal(range(wpb + 1))            # word offset of the next write
         kind = ev.kind
         applies = Signal()
         m.d.comb += applies.eq(
@@ -138,40 +159,52 @@ class EventEngine(wiring.Component):
             with m.Case(EVENT_CODES["clear_obstacle"]):
                 m.d.comb += pattern.eq(0)
         mask = Const(1, RAM_WIDTH) << ev.bit
-        new_word = Signal(RAM_WIDTH)
-        m.d.comb += new_word.eq(Mux(applies,
-                                    ram.rdata & ~mask | pattern.replicate(RAM_WIDTH) & mask,
-                                    ram.rdata))
 
-        # -- the read-modify-write sequence --------------------------------------------------
-        with m.FSM(name="event_engine") as fsm:
-            with m.State("IDLE"):
-                with m.If(self.take):
-                    # The flag word is read in the take cycle itself, from the event's port
-                    # fields: that keeps the event at 3 + 2 * (pmax + 1) cycles.
-                    m.d.comb += [self.ram_active.eq(1), ram.cluster.eq(self.event.cluster),
-                                 ram.addr.eq(self.event.block * wpb + c.flag_address)]
-                    m.d.sync += ev.eq(self.event)
-                    m.next = "FLAG"
-            with m.State("FLAG"):
-                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(base + c.sat_address)]
+        # -- the sequence (module docstring, Timing): cycle t of the event -----------------
+        # The RAM sees at t + 1 + d what is set at t. Reads are set at even t, writes at odd
+        # t, so they never meet at the port; a word read at t_r is back (registered) at
+        # t_r + 3 + d, and its write is set at the next odd cycle, `hold` cycles later.
+        d = c.BUS_LATENCY
+        hold = 2 * (-(-d // 2)) - d
+        first_write = 5 + d + hold
+        held = rdata
+        for i in range(hold):
+            later = Signal.like(held, name=f"rdata_hold_{i}")
+            m.d.sync += later.eq(held)
+            held = later
+        new_word = Signal(RAM_WIDTH)
+        m.d.comb += new_word.eq(Mux(applies, held & ~mask | pattern.replicate(RAM_WIDTH) & mask,
+                                    held))
+        t = Signal(range(self.config.event_cycles()))
+        last = self.config.event_cycles() - 1
+        busy = Signal()
+        rnext = Signal(c.address_width)          # next word to read
+        wnext = Signal(c.address_width)          # next word to write
+        m.d.sync += we.eq(0)
+        with m.If(~busy):
+            with m.If(self.take):
+                m.d.sync += [busy.eq(1), t.eq(1), ev.eq(self.event), addr.eq(self.event.top)]
+        with m.Else():
+            m.d.sync += t.eq(t + 1)
+            with m.If(t == 1):                   # the Sat word next
+                m.d.sync += addr.eq(ev.top - (c.flag_address - c.sat_address))
+            with m.Elif(t == 2):                 # then word 0
+                base = ev.top - c.flag_address
+                m.d.sync += [addr.eq(base), rnext.eq(base + 1), wnext.eq(base), word.eq(0)]
+            with m.Elif(~t[0]):                  # even t >= 4: read the next word
+                m.d.sync += [addr.eq(rnext), rnext.eq(rnext + 1)]
+            with m.Elif(t >= first_write):       # odd t: write word `word`, read 2d + ... ago
+                m.d.sync += [addr.eq(wnext), wnext.eq(wnext + 1), we.eq(1),
+                             wdata.eq(new_word), word.eq(word + 1)]
+            with m.If(t == 3 + d):               # the flag word's bit is back
                 m.d.sync += const.eq(node_bit)
-                m.next = "SAT"
-            with m.State("SAT"):
-                m.d.comb += self.ram_active.eq(1)
-                m.d.sync += [sat.eq(node_bit), word.eq(0)]
-                m.next = "READ"
-            with m.State("READ"):
-                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(base + word)]
-                m.next = "WRITE"
-            with m.State("WRITE"):
-                m.d.comb += [self.ram_active.eq(1), ram.addr.eq(base + word),
-                             ram.wdata.eq(new_word), ram.we.eq(1)]
-                m.d.sync += word.eq(word + 1)
-                with m.If(is_flag):
-                    m.d.comb += self.done.eq(1)
-                    m.next = "IDLE"
-                with m.Else():
-                    m.next = "READ"
-        m.d.comb += self.busy.eq(~fsm.ongoing("IDLE"))
+            with m.If(t == 4 + d):               # the Sat word's bit
+                m.d.sync += sat.eq(node_bit)
+            with m.If(t == last):
+                m.d.sync += busy.eq(0)
+        m.d.comb += [
+            self.busy.eq(busy),
+            self.done.eq(busy & (t == last)),
+            self.ram_active.eq(self.take & ~busy | busy),
+        ]
         return m

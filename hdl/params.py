@@ -27,6 +27,7 @@ __all__ = [
     "DEFAULT_LEVELS",
     "CLOCK_MHZ",
     "EVENT_LATENCY",
+    "FLAG_OR_FANIN",
     "arithmetic_schedule",
 ]
 
@@ -46,6 +47,9 @@ POSITION_FRACTION = 8
 #: Target clock of the design in MHz (paper: 150 MHz on the XC4VLX160-12); the UCF PERIOD
 #: constraint of ``gen/ise.py`` and the fmax target of ``gen/timing.py`` come from it.
 CLOCK_MHZ = 150
+#: Fan-in of one stage of the pipelined Early (changed) and Cvg (stuck) OR trees of the array
+#: (``hdl/array.py``): at most three LUT4 levels between two registers.
+FLAG_OR_FANIN = 16
 #: An event accepted by the host interface when the cycle counter reads c is seen by the
 #: control from cycle c + EVENT_LATENCY on (it crosses the event FIFO).
 EVENT_LATENCY = 1
@@ -239,9 +243,29 @@ class HarmonicConfig:
 
     #: Cycles to enter a block: Sat word, flag word, first read address (E0 E1 E2).
     BLOCK_ENTER_CYCLES = 3
-    #: Cycles after a visit's last iteration: the nodes' changed flags are complete there and
-    #: the control decides (the cycle after every other iteration is the next one's cycle 0).
-    BLOCK_DECIDE_CYCLES = 1
+    #: Register stages between the control's FSM and the control bus (and the event
+    #: engine's RAM port) that reach every node and RAM: the datapath runs this many cycles
+    #: behind the FSM, and its flags come back as much later.
+    BUS_LATENCY = 1
+
+    @property
+    def flag_latency(self) -> int:
+        """Register stages of the array's Early and Cvg OR trees (``hdl/array.py``): one
+        register per cluster, then one per stage of :data:`FLAG_OR_FANIN` inputs."""
+        stages, n = 1, self.n_clusters
+        while n > 1:
+            n = -(-n // FLAG_OR_FANIN)
+            stages += 1
+        return stages
+
+    @property
+    def block_decide_cycles(self) -> int:
+        """Cycles after a visit's last iteration: the nodes' changed flags are complete in the
+        first, and reach the control through the OR tree ``flag_latency`` cycles later, when
+        it decides, the bus's register stage (BUS_LATENCY) included. The next iteration runs
+        meanwhile (it is only cut short when the visit ends), so only a visit's last
+        iteration pays for the pipeline."""
+        return 1 + self.BUS_LATENCY + self.flag_latency
     #: Cycles at the end of a sweep (converged? stuck? next level?).
     SWEEP_END_CYCLES = 1
     #: Cycles to change precision level.
@@ -252,7 +276,7 @@ class HarmonicConfig:
     def visit_cycles(self, precision: int, iterations: int) -> int:
         """Cycles of one block visit of ``iterations`` iterations."""
         return (self.BLOCK_ENTER_CYCLES + iterations * self.iteration_cycles(precision)
-                + self.BLOCK_DECIDE_CYCLES)
+                + self.block_decide_cycles)
 
     def clear_cycles(self) -> int:
         """Cycles of the clear pass: every block is entered and all its value words written
@@ -260,9 +284,11 @@ class HarmonicConfig:
         return self.n_blocks * (self.BLOCK_ENTER_CYCLES + self.pmax + 2)
 
     def event_cycles(self) -> int:
-        """Cycles to apply one goal/obstacle event: read the node's flag and Sat words, then
-        read-modify-write its ``pmax + 1`` words, two cycles each."""
-        return 3 + 2 * self.words_per_block
+        """Cycles to apply one goal/obstacle event: take it, read the node's flag and Sat
+        words, then read-modify-write its ``pmax + 1`` words, two cycles each, with reads
+        returning two cycles late, behind the bus's register stage (``hdl/events.py``)."""
+        d = self.BUS_LATENCY
+        return 5 + d + 2 * (-(-d // 2)) + 2 * self.words_per_block
 
     # -- reporting ------------------------------------------------------------------------
     def as_dict(self) -> dict:

@@ -17,9 +17,9 @@ host/robot interface.
              | Border  |------------------+        window (robot node and its
              +---------+                           4 neighbours) -> Decision
 
-The robot's window is two registered multiplexer stages (rows, then columns) over the
-array's bits and the border nodes' bits, so the decision module sees the five streams two
-cycles after the nodes do.
+The robot's window (:mod:`hdl.window`) is three registered multiplexer stages (column band,
+row band, offsets) over the array's bits and the border nodes' bits, so the decision module
+sees the five streams ``WINDOW_LATENCY`` cycles after the nodes do.
 """
 
 from __future__ import annotations
@@ -36,12 +36,9 @@ from hdl.decision import Decision
 from hdl.host import HostBus, HostInterface
 from hdl.params import HarmonicConfig
 from hdl.position import Position
+from hdl.window import WINDOW_LATENCY, Window
 
 __all__ = ["HarmonicTop", "WINDOW_LATENCY"]
-
-#: Register stages between the nodes' bits and the decision module.
-WINDOW_LATENCY = 2
-
 
 class HarmonicTop(wiring.Component):
     """Top level of the harmonic-control design.
@@ -80,6 +77,7 @@ class HarmonicTop(wiring.Component):
         m.submodules.border = border = self.border
         m.submodules.control = ctl = self.control
         m.submodules.host = host = self.host
+        m.submodules.window = window = Window(c)
         m.submodules.decision = decision = Decision(c)
         m.submodules.robot_position = robot_pos = Position(c)
         m.submodules.event_position = event_pos = Position(c, fraction=0)
@@ -147,19 +145,32 @@ class HarmonicTop(wiring.Component):
         m.d.comb += [host.levels[i].eq(ctl.levels[i]) for i in range(len(ctl.levels))]
         m.d.comb += host.n_levels.eq(ctl.n_levels)
 
-        # -- events: (x, y) -> (block, cluster, bit), one register stage, then the FIFO -----
-        m.d.comb += [event_pos.x.eq(host.event_x), event_pos.y.eq(host.event_y)]
+        # -- events: (x, y) registered, -> (block, cluster, bit) registered, then the FIFO ----
+        in_x, in_y = Signal.like(host.event_x), Signal.like(host.event_y)
+        in_kind, in_valid = Signal.like(host.event_kind), Signal()
+        m.d.sync += [in_x.eq(host.event_x), in_y.eq(host.event_y),
+                     in_kind.eq(host.event_kind), in_valid.eq(host.event_xy_valid)]
+        m.d.comb += [event_pos.x.eq(in_x), event_pos.y.eq(in_y)]
         ev_valid = Signal()
         ev_inside = Signal()
         ev = Signal.like(ctl.event)
         lx, ly = event_pos.local_x, event_pos.local_y
+        # Flag-word address of every block: constants, so the event carries its address
+        # (no product between the FIFO and the RAMs).
+        tops = ValueArray(Const(b * c.words_per_block + c.flag_address, c.address_width)
+                          for b in range(max(2, c.n_blocks)))
+        # Cluster index and node bit: products by constants as tables too (Yosys would
+        # otherwise spend a DSP multiplier on each).
+        first_cluster = ValueArray(Const(i * gc, len(ev.cluster)) for i in range(max(2, gr)))
+        first_bit = ValueArray(Const(r * cc, len(ev.bit)) for r in range(max(2, cr)))
         m.d.sync += [
-            ev_valid.eq(host.event_xy_valid),
+            ev_valid.eq(in_valid),
             ev_inside.eq(event_pos.inside),
-            ev.kind.eq(host.event_kind),
+            ev.kind.eq(in_kind),
             ev.block.eq(event_pos.block),
-            ev.cluster.eq((ly // cr) * gc + lx // cc),
-            ev.bit.eq((ly % cr) * cc + lx % cc),
+            ev.top.eq(tops[event_pos.block]),
+            ev.cluster.eq(first_cluster[ly // cr] + lx // cc),
+            ev.bit.eq(first_bit[ly % cr] + lx % cc),
         ]
         push = Signal()
         m.d.comb += [
@@ -171,47 +182,44 @@ class HarmonicTop(wiring.Component):
         ]
 
         # -- robot position, window and decision ---------------------------------------------
-        m.d.comb += [robot_pos.x.eq(host.robot_x), robot_pos.y.eq(host.robot_y),
-                     ctl.robot_block.eq(robot_pos.block)]
-        # Padded bit matrix: border nodes around the array's node bits.
-        zero = Const(0, 1)
-        padded = [[zero] + [border.north[x] for x in range(C)] + [zero]]
-        for y in range(R):
-            padded.append([border.west[y]] + [dp.bits[y * C + x] for x in range(C)]
-                          + [border.east[y]])
-        padded.append([zero] + [border.south[x] for x in range(C)] + [zero])
-        rows = [Cat(*row) for row in padded]
-        yp = Signal(range(R + 2))
-        xp = Signal(range(C + 2))
-        m.d.comb += [yp.eq(robot_pos.local_y + 1), xp.eq(robot_pos.local_x + 1)]
-        row_m, row_0, row_p = (Signal(C + 2, name=f"window_row_{n}") for n in ("n", "c", "s"))
-        xq = Signal.like(xp)
-        ym, ys = Signal.like(yp), Signal.like(yp)
-        m.d.comb += [ym.eq(yp - 1), ys.eq(yp + 1)]
-        m.d.sync += [
-            row_m.eq(ValueArray(rows)[ym]),
-            row_0.eq(ValueArray(rows)[yp]),
-            row_p.eq(ValueArray(rows)[ys]),
-            xq.eq(xp),
+        # The position module's outputs are registered: the window selects and the control
+        # take them from registers (the host reads the module itself).
+        m.d.comb += [robot_pos.x.eq(host.robot_x), robot_pos.y.eq(host.robot_y)]
+        rp_block, rp_x, rp_y, rp_inside = (Signal.like(getattr(robot_pos, f), name=f"robot_{f}")
+                                           for f in ("block", "local_x", "local_y", "inside"))
+        m.d.sync += [rp_block.eq(robot_pos.block), rp_x.eq(robot_pos.local_x),
+                     rp_y.eq(robot_pos.local_y), rp_inside.eq(robot_pos.inside)]
+        m.d.comb += ctl.robot_block.eq(rp_block)
+        m.d.comb += [
+            window.bits.eq(dp.bits),
+            window.north.eq(border.north), window.south.eq(border.south),
+            window.west.eq(border.west), window.east.eq(border.east),
+            window.x.eq(rp_x), window.y.eq(rp_y),
         ]
-        xw, xe = Signal.like(xp), Signal.like(xp)
-        m.d.comb += [xw.eq(xq - 1), xe.eq(xq + 1)]
-        h, e, n, w, s = (Signal(name=f"window_{d}") for d in "hensw")
-        m.d.sync += [
-            h.eq(row_0.bit_select(xq, 1)),
-            e.eq(row_0.bit_select(xe, 1)),
-            w.eq(row_0.bit_select(xw, 1)),
-            n.eq(row_m.bit_select(xq, 1)),
-            s.eq(row_p.bit_select(xq, 1)),
-        ]
+        # Registered: the block changes at least three cycles (E0 E1 E2) before a pass starts.
         here = Signal()
-        m.d.comb += here.eq(robot_pos.inside & (robot_pos.block == ctl.block_row * c.blocks[1]
-                                                + ctl.block_col))
+        m.d.sync += here.eq(rp_inside & (rp_block == ctl.block))
         start = Signal(WINDOW_LATENCY)
         m.d.sync += start.eq(Cat(ctl.pass_start & here, start[:-1]))
+        # A pass cut after a visit's last iteration (its speculative start, hdl/control.py)
+        # gives no decision: its cut, delayed like its start, marks the decision in flight,
+        # and only unmarked ones are kept for the host.
+        cut = Signal(WINDOW_LATENCY)
+        m.d.sync += cut.eq(Cat(ctl.pass_cut, cut[:-1]))
+        spoilt = Signal()
+        with m.If(decision.start):
+            m.d.sync += spoilt.eq(0)
+        with m.If(cut[-1]):
+            m.d.sync += spoilt.eq(1)
+        keep = Signal()
+        m.d.comb += keep.eq(decision.done & ~spoilt & ~cut[-1])
+        dir_valid, dir_triangle = Signal(), Signal.like(decision.triangle)
+        dir_dx, dir_dy = Signal.like(decision.dx), Signal.like(decision.dy)
         decisions = Signal(8)
-        with m.If(decision.done):
-            m.d.sync += decisions.eq(decisions + 1)
+        with m.If(keep):
+            m.d.sync += [decisions.eq(decisions + 1), dir_valid.eq(decision.valid),
+                         dir_triangle.eq(decision.triangle), dir_dx.eq(decision.dx),
+                         dir_dy.eq(decision.dy)]
         # The decision cycle of a visit's last iteration also raises pass_start (a next
         # iteration starts there speculatively); only a pass that goes on is read, so the
         # robot never gets a decision made of the streams that follow the visit.
@@ -220,12 +228,12 @@ class HarmonicTop(wiring.Component):
         m.d.comb += [
             decision.start.eq(start[-1] & in_pass),
             decision.precision.eq(ctl.precision),
-            decision.h.eq(h), decision.e.eq(e), decision.n.eq(n),
-            decision.w.eq(w), decision.s.eq(s),
-            host.dir_valid.eq(decision.valid),
-            host.dir_triangle.eq(decision.triangle),
-            host.dir_dx.eq(decision.dx),
-            host.dir_dy.eq(decision.dy),
+            decision.h.eq(window.h), decision.e.eq(window.e), decision.n.eq(window.n),
+            decision.w.eq(window.w), decision.s.eq(window.s),
+            host.dir_valid.eq(dir_valid),
+            host.dir_triangle.eq(dir_triangle),
+            host.dir_dx.eq(dir_dx),
+            host.dir_dy.eq(dir_dy),
             host.decisions.eq(decisions),
             host.pos_block.eq(robot_pos.block),
             host.pos_x.eq(robot_pos.local_x),

@@ -238,11 +238,13 @@ def test_cycles_per_iteration_and_entry():
     assert gaps == {p + 2}
     sweep_gaps = {b[0] - a[0] for a, b in zip(ends, ends[1:]) if a[1] != b[1]}
     assert len(sweep_gaps) == 1 and len({e[1] for e in ends}) > 1
-    assert sweep_gaps == {config.BLOCK_DECIDE_CYCLES + config.SWEEP_END_CYCLES
+    assert sweep_gaps == {config.block_decide_cycles + config.SWEEP_END_CYCLES
                           + config.BLOCK_ENTER_CYCLES + p + 2}
     # The first decision: after the clear pass, the level cycle, the entry, one iteration;
-    # measured from START, and as the cycle counter reads it.
-    first = (config.clear_cycles() + config.LEVEL_CYCLES + config.BLOCK_ENTER_CYCLES + p + 2)
+    # measured from START, and as the cycle counter reads it; the bus's strobe leaves the
+    # control BUS_LATENCY cycles after its FSM issues it.
+    first = (config.clear_cycles() + config.LEVEL_CYCLES + config.BLOCK_ENTER_CYCLES + p + 2
+             + config.BUS_LATENCY)
     assert (ends[0][0], ends[0][2]) == (1 + first, first)
 
 

@@ -28,10 +28,13 @@ def run_control(config, *, changes, stuck, events=(), limit=20000):
         ctx.set(dut.start, 0)
         visit, its = 0, 0
         pending = list(events)
+        # The array's OR tree shows the flags of the latch cycle flag_latency cycles later.
+        tree = [0] * config.flag_latency
         for _ in range(limit):
             if pending and ctx.get(dut.cycles) >= pending[0][0]:
                 _, kind, block, cluster, bit = pending.pop(0)
                 ctx.set(dut.event, {"kind": EVENT_CODES[kind], "block": block,
+                                    "top": config.block_base(block) + config.flag_address,
                                     "cluster": cluster, "bit": bit})
                 ctx.set(dut.event_valid, 1)
             else:
@@ -40,12 +43,13 @@ def run_control(config, *, changes, stuck, events=(), limit=20000):
                 its += 1
                 n = changes[visit] if visit < len(changes) else 0
                 still = its <= n
-                ctx.set(dut.changed, still)
+                tree.append(int(still))
                 if not still or its == config.iters:
                     out["visits"].append((ctx.get(dut.precision), its))
                     visit, its = visit + 1, 0
             else:
-                ctx.set(dut.changed, 0)
+                tree.append(0)
+            ctx.set(dut.changed, tree.pop(0))
             ctx.set(dut.stuck, stuck(ctx.get(dut.level)))
             if ctx.get(dut.status) in (STATUS["complete"], STATUS["incomplete"]):
                 break

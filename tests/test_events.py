@@ -80,6 +80,7 @@ def run_engine(config, command, kind_of_node, precision):
     async def bench(ctx):
         ctx.set(engine.precision, precision)
         ctx.set(engine.event, {"kind": EVENT_CODES[command], "block": BLOCK, "cluster": 0,
+                               "top": config.block_base(BLOCK) + config.flag_address,
                                "bit": BIT})
         ctx.set(engine.take, 1)
         t = 0                                    # t = 0: the take cycle

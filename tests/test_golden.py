@@ -78,7 +78,7 @@ def test_room_3x3_by_hand():
     assert r.ints().tolist() == [[42, 84, 42], [84, 255, 84], [42, 84, 42]]
     assert (r.sweeps, r.block_iterations) == (3, 10)
     assert r.cycles == (cfg.clear_cycles() + cfg.LEVEL_CYCLES + 3 * cfg.SWEEP_END_CYCLES
-                        + 3 * (cfg.BLOCK_ENTER_CYCLES + cfg.BLOCK_DECIDE_CYCLES)
+                        + 3 * (cfg.BLOCK_ENTER_CYCLES + cfg.block_decide_cycles)
                         + 10 * cfg.iteration_cycles(8))
     _, iterations = golden.jacobi(problem.const, problem.sat, 8)
     assert iterations == 9

@@ -54,9 +54,10 @@ DEFAULT_SPEED = 10.0 / (CLOCK_MHZ * 1e6) * 1000
 #: Default sensor range in cells.
 DEFAULT_SENSOR = 3.0
 #: Cycles from a pass's first cycle to the first one in which its decision can be read,
-#: less the precision: the window's registers, the decision module's latency after the
-#: last bit, one cycle for the result register.
-DECISION_READ = WINDOW_LATENCY + DECISION_LATENCY + 1
+#: less the precision: the control bus's register stage (the nodes run behind the FSM), the
+#: window's registers, the decision module's latency after the last bit, one cycle for the
+#: result register.
+DECISION_READ = HarmonicConfig.BUS_LATENCY + WINDOW_LATENCY + DECISION_LATENCY + 1
 #: Most animation frames kept.
 MAX_FRAMES = 60
 

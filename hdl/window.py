@@ -1,0 +1,132 @@
+"""The robot's decision window: its node's serial stream and its four neighbours'.
+
+The decision module (:mod:`hdl.decision`) needs, in every pass over the robot's block, the bit
+streams of the robot's node ``(y, x)`` and of its four neighbours, which are array nodes or,
+on the array's edges, border nodes. They are picked out of the *padded* matrix of bits:
+``rows + 2`` by ``cols + 2``, the array's node bits framed by the border nodes' bits (the
+corners are never a neighbour and read 0). The robot's node is ``(y + 1, x + 1)`` there.
+
+Picking 5 bits out of 4,900 in one multiplexer is a deep, wide tree; the window cuts it into
+three registered stages along the cluster grid, so that each stage is a small multiplexer::
+
+    stage 1  column band: the cols + 2 padded columns  x // cc * cc .. + cc + 1  (cc + 2 wide),
+             one of grid_cols bands, for every padded row
+    stage 2  row band: padded rows  y // cr * cr .. + cr + 1  of that band (cr + 2 high), one
+             of grid_rows bands: a (cr + 2) x (cc + 2) patch
+    stage 3  the five bits at offsets (y % cr, x % cc) of the patch
+
+The selects (band indices and offsets) are registered from ``x`` and ``y`` one cycle before
+stage 1 uses them; they are static while the robot stays on its node. The streams come out
+:data:`WINDOW_LATENCY` cycles after the nodes send them.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Array as ValueArray
+from amaranth.hdl import Cat, Const, Module, Signal
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from hdl.params import HarmonicConfig
+
+__all__ = ["Window", "WINDOW_LATENCY"]
+
+#: Register stages between the nodes' bits and the window's outputs.
+WINDOW_LATENCY = 3
+
+
+class Window(wiring.Component):
+    """Registered multiplexer tree from the array's bits to the robot's five streams.
+
+    Parameters
+    ----------
+    config : HarmonicConfig
+        Array and cluster shapes.
+
+    Members
+    -------
+    bits : In(rows * cols)
+        Every node's serial bit, row-major (:class:`hdl.array.ArrayDatapath`).
+    north, south : In(cols)
+        Bits of the border nodes above and below the array.
+    west, east : In(rows)
+        Bits of the border nodes left and right of the array.
+    x, y : In
+        Robot's node in the block (column, row).
+    h, n, e, s, w : Out(1)
+        Registered: the streams of the robot's node and of its northern, eastern, southern
+        and western neighbours, :data:`WINDOW_LATENCY` cycles after ``bits``.
+    """
+
+    def __init__(self, config: HarmonicConfig):
+        if not isinstance(config, HarmonicConfig):
+            raise TypeError(f"config must be a HarmonicConfig, not {config!r}")
+        self.config = config
+        R, C = config.array
+        super().__init__({
+            "bits": In(R * C),
+            "north": In(C),
+            "south": In(C),
+            "west": In(R),
+            "east": In(R),
+            "x": In(range(max(2, C))),
+            "y": In(range(max(2, R))),
+            "h": Out(1), "n": Out(1), "e": Out(1), "s": Out(1), "w": Out(1),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        c = self.config
+        R, C = c.array
+        cr, cc = c.cluster
+        gr, gc = c.cluster_grid
+
+        # -- padded bit matrix: border nodes around the array's node bits ------------------
+        zero = Const(0, 1)
+        padded = [[zero] + [self.north[x] for x in range(C)] + [zero]]
+        for y in range(R):
+            padded.append([self.west[y]] + [self.bits[y * C + x] for x in range(C)]
+                          + [self.east[y]])
+        padded.append([zero] + [self.south[x] for x in range(C)] + [zero])
+
+        # -- selects, registered: band indices and offsets in the band ---------------------
+        band_x = Signal(range(max(2, gc)))
+        band_y = Signal(range(max(2, gr)))
+        off_x = Signal(range(max(2, cc)))
+        off_y = Signal(range(max(2, cr)))
+        m.d.sync += [band_x.eq(self.x // cc), off_x.eq(self.x % cc),
+                     band_y.eq(self.y // cr), off_y.eq(self.y % cr)]
+
+        # -- stage 1: column band of every padded row --------------------------------------
+        cols = []
+        for r, row in enumerate(padded):
+            bands = ValueArray(Cat(*row[j * cc: j * cc + cc + 2]) for j in range(gc))
+            sig = Signal(cc + 2, name=f"window_cols_{r}")
+            m.d.sync += sig.eq(bands[band_x])
+            cols.append(sig)
+        off_x1, off_y1, band_y1 = Signal.like(off_x), Signal.like(off_y), Signal.like(band_y)
+        m.d.sync += [off_x1.eq(off_x), off_y1.eq(off_y), band_y1.eq(band_y)]
+
+        # -- stage 2: row band of those columns: a (cr + 2) x (cc + 2) patch ---------------
+        bands = ValueArray(Cat(*cols[i * cr: i * cr + cr + 2]) for i in range(gr))
+        patch = Signal((cr + 2) * (cc + 2), name="window_patch")
+        m.d.sync += patch.eq(bands[band_y1])
+        off_x2, off_y2 = Signal.like(off_x), Signal.like(off_y)
+        m.d.sync += [off_x2.eq(off_x1), off_y2.eq(off_y1)]
+
+        # -- stage 3: the five streams at the robot's offsets ------------------------------
+        def pick(dy, dx):
+            """Bit (off_y + 1 + dy, off_x + 1 + dx) of the patch."""
+            options = ValueArray(
+                ValueArray(patch[(oy + 1 + dy) * (cc + 2) + ox + 1 + dx] for ox in range(cc))
+                for oy in range(cr))
+            return options[off_y2][off_x2]
+
+        m.d.sync += [
+            self.h.eq(pick(0, 0)),
+            self.n.eq(pick(-1, 0)),
+            self.s.eq(pick(1, 0)),
+            self.w.eq(pick(0, -1)),
+            self.e.eq(pick(0, 1)),
+        ]
+        return m
