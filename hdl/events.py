@@ -167,6 +167,7 @@ class EventEngine(wiring.Component):
         d = c.BUS_LATENCY
         hold = 2 * (-(-d // 2)) - d
         first_write = 5 + d + hold
+        last_write = first_write + 2 * c.pmax  # the flag word (w = pmax)
         held = rdata
         for i in range(hold):
             later = Signal.like(held, name=f"rdata_hold_{i}")
@@ -193,7 +194,9 @@ class EventEngine(wiring.Component):
                 m.d.sync += [addr.eq(base), rnext.eq(base + 1), wnext.eq(base), word.eq(0)]
             with m.Elif(~t[0]):                  # even t >= 4: read the next word
                 m.d.sync += [addr.eq(rnext), rnext.eq(rnext + 1)]
-            with m.Elif(t >= first_write):       # odd t: write word `word`, read 2d + ... ago
+            with m.Elif((t >= first_write) & (t <= last_write)):
+                # Odd t: write word `word`. Exactly pmax + 1 writes: one more would put the
+                # node's pattern into word 0 of the next block (the seed-6 miscount).
                 m.d.sync += [addr.eq(wnext), wnext.eq(wnext + 1), we.eq(1),
                              wdata.eq(new_word), word.eq(word + 1)]
             with m.If(t == 3 + d):               # the flag word's bit is back
