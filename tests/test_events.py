@@ -93,6 +93,9 @@ def run_engine(config, command, kind_of_node, precision):
             t += 1
         await ctx.tick()
         assert not ctx.get(engine.busy)
+        # A write set in the last cycle would reach the RAM only 1 + BUS_LATENCY cycles
+        # later (the seed-6 miscount): look at the RAM after that.
+        await ctx.tick().repeat(1 + config.BUS_LATENCY)
         words = [ctx.get(dut.ram.data[a]) for a in range(RAM_DEPTH)]
         out["after"] = [(words[base + a] >> BIT) & 1 for a in range(config.words_per_block)]
         # Words where anything but the node's bit in its block's words moved.
