@@ -27,6 +27,7 @@ __all__ = [
     "DEFAULT_LEVELS",
     "CLOCK_MHZ",
     "EVENT_LATENCY",
+    "EVENT_INPUT_STAGES",
     "FLAG_OR_FANIN",
     "arithmetic_schedule",
 ]
@@ -53,6 +54,10 @@ FLAG_OR_FANIN = 16
 #: An event accepted by the host interface when the cycle counter reads c is seen by the
 #: control from cycle c + EVENT_LATENCY on (it crosses the event FIFO).
 EVENT_LATENCY = 1
+#: Register stages between the host's ``EVENT`` write and the control's event FIFO
+#: (``hdl/top.py``): the host's (x, y) registered, then (block, cluster, bit, flag address)
+#: registered. The host writes an event this much earlier to have it taken at its cycle.
+EVENT_INPUT_STAGES = 2
 
 
 def arithmetic_schedule(pmax: int, levels: int = DEFAULT_LEVELS,
