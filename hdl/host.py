@@ -125,6 +125,9 @@ class HostInterface(wiring.Component):
     event_x, event_y : Out(16)
     event_pushed : In(1)
         The top pushed an event into the control FIFO this cycle (latch ``EVENT_CYCLE``).
+    event_cycle : In(32)
+        Cycle counter when the pushed event entered the top's first register stage (its
+        ``EVENT_CYCLE``; the control sees it ``EVENT_LATENCY`` cycles later).
     event_dropped : In(1)
         The top dropped an event (outside the environment, or FIFO full).
     robot_x, robot_y : Out(16)
@@ -160,6 +163,7 @@ class HostInterface(wiring.Component):
             "event_x": Out(16),
             "event_y": Out(16),
             "event_pushed": In(1),
+            "event_cycle": In(32),
             "event_dropped": In(1),
             "robot_x": Out(16),
             "robot_y": Out(16),
@@ -245,7 +249,7 @@ class HostInterface(wiring.Component):
         cycles_hi = Signal(32)
         event_cycle = Signal(32)
         with m.If(self.event_pushed):
-            m.d.sync += event_cycle.eq(self.cycles[:32])
+            m.d.sync += event_cycle.eq(self.event_cycle)
         value = Signal(32)
         with m.Switch(reg):
             for name, v in (

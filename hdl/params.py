@@ -51,13 +51,14 @@ CLOCK_MHZ = 150
 #: Fan-in of one stage of the pipelined Early (changed) and Cvg (stuck) OR trees of the array
 #: (``hdl/array.py``): at most three LUT4 levels between two registers.
 FLAG_OR_FANIN = 16
-#: An event accepted by the host interface when the cycle counter reads c is seen by the
-#: control from cycle c + EVENT_LATENCY on (it crosses the event FIFO).
-EVENT_LATENCY = 1
 #: Register stages between the host's ``EVENT`` write and the control's event FIFO
 #: (``hdl/top.py``): the host's (x, y) registered, then (block, cluster, bit, flag address)
-#: registered. The host writes an event this much earlier to have it taken at its cycle.
+#: registered.
 EVENT_INPUT_STAGES = 2
+#: An event accepted by the host interface when the cycle counter reads c (its first
+#: register stage, ``EVENT_CYCLE``) is seen by the control from cycle c + EVENT_LATENCY on:
+#: the second stage, then the event FIFO.
+EVENT_LATENCY = EVENT_INPUT_STAGES
 
 
 def arithmetic_schedule(pmax: int, levels: int = DEFAULT_LEVELS,

@@ -150,6 +150,11 @@ class HarmonicTop(wiring.Component):
         in_kind, in_valid = Signal.like(host.event_kind), Signal()
         m.d.sync += [in_x.eq(host.event_x), in_y.eq(host.event_y),
                      in_kind.eq(host.event_kind), in_valid.eq(host.event_xy_valid)]
+        # The event's cycle is the counter as the second stage takes it: the host sees the
+        # EVENT_CYCLE of a one-stage path (the cycle after its write), the control takes the
+        # event a cycle later (EVENT_LATENCY = EVENT_INPUT_STAGES).
+        ev_cycle = Signal(32)
+        m.d.sync += ev_cycle.eq(ctl.cycles[:32])
         m.d.comb += [event_pos.x.eq(in_x), event_pos.y.eq(in_y)]
         ev_valid = Signal()
         ev_inside = Signal()
@@ -178,6 +183,7 @@ class HarmonicTop(wiring.Component):
             ctl.event.eq(ev),
             ctl.event_valid.eq(push),
             host.event_pushed.eq(push),
+            host.event_cycle.eq(ev_cycle),
             host.event_dropped.eq(ev_valid & ~push),
         ]
 

@@ -19,15 +19,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hdl.host import ID_VALUE, REGISTERS
-from hdl.params import EVENT_INPUT_STAGES, HarmonicConfig
+from hdl.params import HarmonicConfig
 from sim.hardware.codec import (Decision, Status, cell_centre, event_word, load_items,
                                 unpack_values, value_addresses)
 
 __all__ = ["HostSession", "Counters", "HardwareError", "EVENT_LEAD"]
 
-#: Cycles between reading the counter and an event write taking effect: the two-cycle read
-#: latency of the counter's high word, the write, then the top's register stages.
-EVENT_LEAD = 3 + EVENT_INPUT_STAGES
+#: Cycles between reading the counter and an event write taking effect (two-cycle read
+#: latency of the counter's high word, then the write).
+EVENT_LEAD = 4
 
 
 class HardwareError(RuntimeError):
