@@ -29,6 +29,9 @@ __all__ = [
     "EVENT_LATENCY",
     "EVENT_INPUT_STAGES",
     "FLAG_OR_FANIN",
+    "HOST_READ_LATENCY",
+    "EVENT_CYCLE_DELAY",
+    "POSITION_LATENCY",
     "arithmetic_schedule",
 ]
 
@@ -59,6 +62,18 @@ EVENT_INPUT_STAGES = 2
 #: register stage, ``EVENT_CYCLE``) is seen by the control from cycle c + EVENT_LATENCY on:
 #: the second stage, then the event FIFO.
 EVENT_LATENCY = EVENT_INPUT_STAGES
+#: An ``EVENT`` or ``ROBOT_OBSTACLE`` write in bus cycle w gets the counter of cycle
+#: w + EVENT_CYCLE_DELAY as its ``EVENT_CYCLE`` (the cycle of its first input stage).
+EVENT_CYCLE_DELAY = 1
+#: Cycles from a host bus read to its answer (``hdl/host.py``: the register value registered,
+#: then the output stage).
+HOST_READ_LATENCY = 2
+#: A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's selects and
+#: the top's robot-block compare in cycle c + POSITION_LATENCY (``hdl/top.py``: the host's
+#: register, the register after the position module, then the selects' and the compare's
+#: registers): a pass whose first bit the nodes send in cycle D uses it if
+#: c + POSITION_LATENCY <= D.
+POSITION_LATENCY = 3
 
 
 def arithmetic_schedule(pmax: int, levels: int = DEFAULT_LEVELS,

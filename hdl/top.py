@@ -25,7 +25,7 @@ sees the five streams ``WINDOW_LATENCY`` cycles after the nodes do.
 from __future__ import annotations
 
 from amaranth.hdl import Array as ValueArray
-from amaranth.hdl import Cat, Const, Module, Signal
+from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In
 
@@ -34,7 +34,7 @@ from hdl.border import Border
 from hdl.control import Control
 from hdl.decision import Decision
 from hdl.host import HostBus, HostInterface
-from hdl.params import HarmonicConfig
+from hdl.params import POSITION_LATENCY, HarmonicConfig
 from hdl.position import Position
 from hdl.window import WINDOW_LATENCY, Window
 
@@ -221,6 +221,23 @@ class HarmonicTop(wiring.Component):
         m.d.comb += keep.eq(decision.done & ~spoilt & ~cut[-1])
         dir_valid, dir_triangle = Signal(), Signal.like(decision.triangle)
         dir_dx, dir_dy = Signal.like(decision.dx), Signal.like(decision.dy)
+        # Freshness: a position write reaches the window's selects and `here`
+        # POSITION_LATENCY cycles after the host's write. `moved` is the write delayed to the
+        # cycle before that: a pass starting then (or earlier) did not use the new position
+        # and is marked stale, the next one is the first to use it, so a decision is fresh
+        # exactly when its pass used the last position written.
+        moved_at = Signal(POSITION_LATENCY - 1)
+        m.d.sync += moved_at.eq(Cat(host.robot_moved, moved_at[:-1]))
+        moved = Signal()
+        m.d.comb += moved.eq(moved_at[-1])
+        # Travels with `start`: no position write since the pass began (the decision is fresh).
+        clean = Signal(WINDOW_LATENCY)
+        m.d.sync += clean.eq(Mux(moved, 0, Cat(ctl.pass_start & here, clean[:-1])))
+        dir_fresh = Signal()
+        with m.If(keep):
+            m.d.sync += dir_fresh.eq(decision.fresh & ~moved)
+        with m.Elif(moved):
+            m.d.sync += dir_fresh.eq(0)
         decisions = Signal(8)
         with m.If(keep):
             m.d.sync += [decisions.eq(decisions + 1), dir_valid.eq(decision.valid),
@@ -233,6 +250,9 @@ class HarmonicTop(wiring.Component):
         m.d.comb += in_pass.eq(ctl.bus.node.bit)
         m.d.comb += [
             decision.start.eq(start[-1] & in_pass),
+            decision.start_fresh.eq(clean[-1]),
+            decision.moved.eq(moved),
+            host.dir_fresh.eq(dir_fresh),
             decision.precision.eq(ctl.precision),
             decision.h.eq(window.h), decision.e.eq(window.e), decision.n.eq(window.n),
             decision.w.eq(window.w), decision.s.eq(window.s),
