@@ -27,6 +27,11 @@ __all__ = [
     "DEFAULT_LEVELS",
     "CLOCK_MHZ",
     "EVENT_LATENCY",
+    "EVENT_INPUT_STAGES",
+    "FLAG_OR_FANIN",
+    "HOST_READ_LATENCY",
+    "EVENT_CYCLE_DELAY",
+    "POSITION_LATENCY",
     "arithmetic_schedule",
 ]
 
@@ -46,9 +51,29 @@ POSITION_FRACTION = 8
 #: Target clock of the design in MHz (paper: 150 MHz on the XC4VLX160-12); the UCF PERIOD
 #: constraint of ``gen/ise.py`` and the fmax target of ``gen/timing.py`` come from it.
 CLOCK_MHZ = 150
-#: An event accepted by the host interface when the cycle counter reads c is seen by the
-#: control from cycle c + EVENT_LATENCY on (it crosses the event FIFO).
-EVENT_LATENCY = 1
+#: Fan-in of one stage of the pipelined Early (changed) and Cvg (stuck) OR trees of the array
+#: (``hdl/array.py``): at most three LUT4 levels between two registers.
+FLAG_OR_FANIN = 16
+#: Register stages between the host's ``EVENT`` write and the control's event FIFO
+#: (``hdl/top.py``): the host's (x, y) registered, then (block, cluster, bit, flag address)
+#: registered.
+EVENT_INPUT_STAGES = 2
+#: An event accepted by the host interface when the cycle counter reads c (its first
+#: register stage, ``EVENT_CYCLE``) is seen by the control from cycle c + EVENT_LATENCY on:
+#: the second stage, then the event FIFO.
+EVENT_LATENCY = EVENT_INPUT_STAGES
+#: An ``EVENT`` or ``ROBOT_OBSTACLE`` write in bus cycle w gets the counter of cycle
+#: w + EVENT_CYCLE_DELAY as its ``EVENT_CYCLE`` (the cycle of its first input stage).
+EVENT_CYCLE_DELAY = 1
+#: Cycles from a host bus read to its answer (``hdl/host.py``: the register value registered,
+#: then the output stage).
+HOST_READ_LATENCY = 2
+#: A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's selects and
+#: the top's robot-block compare in cycle c + POSITION_LATENCY (``hdl/top.py``: the host's
+#: register, the register after the position module, then the selects' and the compare's
+#: registers): a pass whose first bit the nodes send in cycle D uses it if
+#: c + POSITION_LATENCY <= D.
+POSITION_LATENCY = 3
 
 
 def arithmetic_schedule(pmax: int, levels: int = DEFAULT_LEVELS,
@@ -239,9 +264,29 @@ class HarmonicConfig:
 
     #: Cycles to enter a block: Sat word, flag word, first read address (E0 E1 E2).
     BLOCK_ENTER_CYCLES = 3
-    #: Cycles after a visit's last iteration: the nodes' changed flags are complete there and
-    #: the control decides (the cycle after every other iteration is the next one's cycle 0).
-    BLOCK_DECIDE_CYCLES = 1
+    #: Register stages between the control's FSM and the control bus (and the event
+    #: engine's RAM port) that reach every node and RAM: the datapath runs this many cycles
+    #: behind the FSM, and its flags come back as much later.
+    BUS_LATENCY = 1
+
+    @property
+    def flag_latency(self) -> int:
+        """Register stages of the array's Early and Cvg OR trees (``hdl/array.py``): one
+        register per cluster, then one per stage of :data:`FLAG_OR_FANIN` inputs."""
+        stages, n = 1, self.n_clusters
+        while n > 1:
+            n = -(-n // FLAG_OR_FANIN)
+            stages += 1
+        return stages
+
+    @property
+    def block_decide_cycles(self) -> int:
+        """Cycles after a visit's last iteration: the nodes' changed flags are complete in the
+        first, and reach the control through the OR tree ``flag_latency`` cycles later, when
+        it decides, the bus's register stage (BUS_LATENCY) included. The next iteration runs
+        meanwhile (it is only cut short when the visit ends), so only a visit's last
+        iteration pays for the pipeline."""
+        return 1 + self.BUS_LATENCY + self.flag_latency
     #: Cycles at the end of a sweep (converged? stuck? next level?).
     SWEEP_END_CYCLES = 1
     #: Cycles to change precision level.
@@ -252,7 +297,7 @@ class HarmonicConfig:
     def visit_cycles(self, precision: int, iterations: int) -> int:
         """Cycles of one block visit of ``iterations`` iterations."""
         return (self.BLOCK_ENTER_CYCLES + iterations * self.iteration_cycles(precision)
-                + self.BLOCK_DECIDE_CYCLES)
+                + self.block_decide_cycles)
 
     def clear_cycles(self) -> int:
         """Cycles of the clear pass: every block is entered and all its value words written
@@ -260,9 +305,11 @@ class HarmonicConfig:
         return self.n_blocks * (self.BLOCK_ENTER_CYCLES + self.pmax + 2)
 
     def event_cycles(self) -> int:
-        """Cycles to apply one goal/obstacle event: read the node's flag and Sat words, then
-        read-modify-write its ``pmax + 1`` words, two cycles each."""
-        return 3 + 2 * self.words_per_block
+        """Cycles to apply one goal/obstacle event: take it, read the node's flag and Sat
+        words, then read-modify-write its ``pmax + 1`` words, two cycles each, with reads
+        returning two cycles late, behind the bus's register stage (``hdl/events.py``)."""
+        d = self.BUS_LATENCY
+        return 5 + d + 2 * (-(-d // 2)) + 2 * self.words_per_block
 
     # -- reporting ------------------------------------------------------------------------
     def as_dict(self) -> dict:

@@ -197,6 +197,9 @@ def _rtl_decision_changes(config, problem, x_fixed, y_fixed, n_cycles):
         await host.bus.write_many([(REGISTERS["ROBOT_X"], x_fixed),
                                    (REGISTERS["ROBOT_Y"], y_fixed)])
         await host.start()
+        # Past the run's uncounted first cycles (START), so that the counter goes up by one
+        # every cycle from the first read on (no decision comes that early).
+        await host.bus.wait(4)
         # One read a cycle: the counter, then DECISION at every following counter value.
         out["words"] = await host.bus.read_many(
             [REGISTERS["CYCLES_LO"]] + [REGISTERS["DECISION"]] * n_cycles)
@@ -271,7 +274,7 @@ def test_golden_and_hardware_loops_equal_with_a_hidden_obstacle():
     world = free.copy()
     world[2, 9] = world[3, 4] = False
     config = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(2, 3), pmax=32)
-    [(run, final, hw)] = _loops(config, [(world, free, (13, 4), (1, 1), 2.5, 3.0)], "icarus")
+    [(run, final, hw)] = _loops(config, [(world, free, (13, 4), (1, 1), 3.0, 3.0)], "icarus")
     assert run.reached and len(run.events) == 2
     # The events came while the array ran, and the design confirmed their cycles.
     assert all(e.cycle < run.first_convergence for e in run.events)

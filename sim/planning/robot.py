@@ -17,9 +17,10 @@ Timing (``docs/architecture.md``, Robot in the loop): the robot's clock is the c
 plus the time jumped over while the array was stopped. A tick at counter ``t`` is the bus
 schedule of the hardware's host (``sim/hardware/robot_bench.py``): reads of ``TICK_READS`` at
 ``t``, ``t + 1``, ``t + 2``, writes from ``t + WRITES_AT`` (the events, then the position).
-A pass over the robot's block that starts at counter ``S`` uses the position written before
-``S``; its outputs are read from ``S + p + OUTPUT_READ`` on, and they are *fresh* (the robot
-moves on them) if no position write came since ``S``. The loop runs each tick as a generator
+A pass over the robot's block that starts at counter ``S`` uses the position written (its
+``ROBOT_Y`` write) before ``S - POSITION_USE``; its outputs are read from
+``S + p + OUTPUT_READ`` on, and they are *fresh* (the robot moves on them) if no position
+write came since then. The loop runs each tick as a generator
 of its actions' cycles, done once the golden model has passed them, so decisions, events and
 position writes meet the model in the design's order. When the array is stopped, the
 controller asks for a decision on request at each tick (the read-only pass), and time jumps
@@ -40,7 +41,8 @@ import numpy as np
 
 from hdl.control import EVENT_FIFO_DEPTH
 from hdl.decision import DECISION_LATENCY
-from hdl.params import CLOCK_MHZ, POSITION_FRACTION, HarmonicConfig
+from hdl.params import (CLOCK_MHZ, EVENT_CYCLE_DELAY, EVENT_LATENCY, HOST_READ_LATENCY,
+                        POSITION_FRACTION, POSITION_LATENCY, HarmonicConfig)
 from hdl.top import WINDOW_LATENCY
 from sim import golden
 from sim.golden import bignum
@@ -49,7 +51,7 @@ from sim.planning.controller import DEFAULT_SENSOR, STEP, Robot
 from sim.planning.trajectory import octile_distance
 
 __all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "OUTPUT_READ", "TICK_READS",
-           "BUS_READ_LATENCY", "WRITES_AT", "EVENT_PUSH", "tick_period", "Sample",
+           "BUS_READ_LATENCY", "WRITES_AT", "EVENT_PUSH", "POSITION_USE", "tick_period", "Sample",
            "SeenEvent", "Frame", "RobotRun", "RobotLoop", "stopped_event_cycle",
            "default_max_cycles", "replay_to_end", "run_summary", "hide_obstacles",
            "run_scenarios", "window_decision", "pass_decision"]
@@ -57,26 +59,31 @@ __all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "OUTPUT_R
 #: Default speed in cells per 1,000 clock cycles: a small wheeled robot at 0.5 m/s on 5 cm
 #: cells is 10 cells/s, at 150 MHz 6.67e-5 cells per 1,000 cycles (a tick every 25 ms).
 DEFAULT_SPEED = 10.0 / (CLOCK_MHZ * 1e6) * 1000
-#: Cycles from a pass's first cycle to the first one in which a host read returns its
-#: decision's outputs (``DECISION`` valid and fresh, ``DIRECTION``), less the precision: the
-#: window's registers, then the last bit (``p - 1`` cycles after the first) and the decision
-#: module's latency after it.
-OUTPUT_READ = WINDOW_LATENCY - 1 + DECISION_LATENCY
-#: Cycles from a pass's first cycle to the first one in which its decision count can be read,
-#: less the precision: the window's registers, the decision module's latency after the last
-#: bit, one cycle for the result register (held against the design by ``tests/test_run.py``).
-DECISION_READ = WINDOW_LATENCY + DECISION_LATENCY + 1
+#: Cycles from a pass's first cycle (its FSM counter ``S``) to the first counter value at which
+#: a host read returns its decision, less the precision: the nodes send the first bit
+#: ``BUS_LATENCY`` cycles behind the FSM, the window's registers, the last bit ``p - 1``
+#: cycles after the first, ``done`` ``DECISION_LATENCY`` cycles after it, then one cycle for
+#: the top's result register, which holds the count, ``DECISION`` and ``DIRECTION`` alike
+#: (held against the design by ``tests/test_run.py``).
+DECISION_READ = HarmonicConfig.BUS_LATENCY + WINDOW_LATENCY + DECISION_LATENCY
+#: The same for the decision's outputs (``DECISION`` valid and fresh, ``DIRECTION``): the top
+#: registers them with the count, in the cycle it keeps the decision (``hdl/top.py``).
+OUTPUT_READ = DECISION_READ
 #: The host's reads at a tick while the array runs, one a cycle from the tick's cycle ``t`` on:
 #: the counter (equal to ``t`` if the array still runs), the decision (valid, fresh), its
 #: direction.
 TICK_READS = ("CYCLES_LO", "DECISION", "DIRECTION")
 #: Cycles from a bus read to its answer (``hdl/host.py``).
-BUS_READ_LATENCY = 2
+BUS_READ_LATENCY = HOST_READ_LATENCY
 #: The tick's writes start ``t + WRITES_AT``: the host decides once the last read is answered.
 WRITES_AT = len(TICK_READS) + BUS_READ_LATENCY
-#: An event written in cycle ``c`` enters the event FIFO in ``c + 1`` (the top's register
-#: stage after the position module): its ``EVENT_CYCLE``.
-EVENT_PUSH = 1
+#: An event written in cycle ``c`` has ``EVENT_CYCLE`` ``c + EVENT_PUSH`` (the counter as the
+#: top's first input stage holds it).
+EVENT_PUSH = EVENT_CYCLE_DELAY
+#: A position written (``ROBOT_Y``, the second write) in cycle ``c`` is used by the passes
+#: that start (FSM counter ``S``) after ``c + POSITION_USE``: their nodes send the first bit
+#: in ``S + BUS_LATENCY``, and the window sees the write from ``c + POSITION_LATENCY`` on.
+POSITION_USE = POSITION_LATENCY - HarmonicConfig.BUS_LATENCY - 1
 #: Most animation frames kept.
 MAX_FRAMES = 60
 
@@ -225,8 +232,9 @@ class _Stop(Exception):
 def stopped_event_cycle(stopped: int, index: int) -> int:
     """``EVENT_CYCLE`` of the ``index``-th event written after the array stopped at counter
     ``stopped`` (none waiting): the counter stands still until the control takes the first
-    event, one cycle after it entered the FIFO; it counts again from that take on."""
-    return stopped + max(0, index - 1)
+    event, ``EVENT_LATENCY`` cycles after its ``EVENT_CYCLE`` (its second input stage, then
+    the FIFO); it counts again from that take on."""
+    return stopped + max(0, index - EVENT_LATENCY)
 
 
 @dataclass
@@ -372,7 +380,8 @@ class RobotLoop:
             yield w + i + EVENT_PUSH
             self._send(time, self._counter(w + i + EVENT_PUSH), kind, x, y, "sensor")
         if moved:
-            yield w + len(sensed) + 1          # ROBOT_Y, the second of the two writes
+            # ROBOT_Y, the second of the two writes: the passes after POSITION_USE use it.
+            yield w + len(sensed) + 1 + POSITION_USE
             self._write_position()
             if robot.at_goal():
                 self._finish(time, "reached the goal", reached=True)
