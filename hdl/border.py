@@ -138,7 +138,10 @@ class Border(wiring.Component):
                     wr.en.eq(we),
                     wr.data.eq(Cat(src[i] & ~self.clear for i in range(lo, hi))),
                 ]
-                out_bits.append(rd.data)
+                # Registered like the clusters' port A (READ_LATENCY), in step with them.
+                q = Signal(hi - lo, name=f"{side}_rdata_{k}", reset_less=True)
+                m.d.sync += q.eq(rd.data)
+                out_bits.append(q)
             # Gate to 0 outside a word, as the nodes do, so the edge nodes' carries flush.
             m.d.comb += getattr(self, side).eq(Cat(*out_bits) & node.bit.replicate(length))
         return m

@@ -115,6 +115,11 @@ class Cluster(wiring.Component):
         ]
         raddr = ctrl.raddr
 
+        # Port A's output goes through a register before the nodes (READ_LATENCY = 2): the
+        # RAM's clock-to-out would otherwise be the first 5.8 ns of the node -> neighbour's
+        # adder -> changed path (nextpnr-ecp5). The read counter runs a cycle earlier.
+        rdata = Signal(RAM_WIDTH, reset_less=True)
+        m.d.sync += rdata.eq(rd.data)
         node_wdata = Signal(RAM_WIDTH)
         m.d.comb += [
             rd.addr.eq(raddr),
@@ -137,7 +142,7 @@ class Cluster(wiring.Component):
                 m.submodules[f"node_{r}_{c}"] = node
                 wiring.connect(m, wiring.flipped(node_ctrl), node.ctrl)
                 m.d.comb += [
-                    node.ram.rdata.eq(rd.data[i]),
+                    node.ram.rdata.eq(rdata[i]),
                     node.ram.ldata.eq(rb.data[i]),
                     node_wdata[i].eq(node.ram.wdata),
                     node.north.bit.eq(out_bit(r - 1, c) if r > 0 else self.north.rx[c]),

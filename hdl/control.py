@@ -223,7 +223,11 @@ class Control(wiring.Component):
         # register is shorter than with a sum.
         pass_p = Signal(pw, init=c.pmax)
         k_last = Signal.like(k, init=c.pmax + 1)
-        m.d.sync += [pass_p.eq(Mux(clearing, c.pmax, p)), k_last.eq(pass_p + 1)]
+        # The next pass's first read address leaves READ_LATENCY cycles before its cycle 0
+        # (the RAM's address and output registers), in the pass before or at block entry.
+        k_restart = Signal.like(k, init=c.pmax + 2 - c.READ_LATENCY)
+        m.d.sync += [pass_p.eq(Mux(clearing, c.pmax, p)), k_last.eq(pass_p + 1),
+                     k_restart.eq(pass_p + 2 - c.READ_LATENCY)]
 
         m.d.comb += [
             bus.base.eq(base),
@@ -344,10 +348,12 @@ class Control(wiring.Component):
                 m.d.sync += [its.eq(0), k.eq(0)]
                 m.next = "E1"
             with m.State("E1"):
-                m.d.comb += [counting.eq(1), node.load_sat.eq(1)]
+                m.d.comb += [counting.eq(1), node.load_sat.eq(1),
+                             bus.restart.eq(c.READ_LATENCY == 2)]
                 m.next = "E2"
             with m.State("E2"):
-                m.d.comb += [counting.eq(1), node.load_flag.eq(1), bus.restart.eq(1)]
+                m.d.comb += [counting.eq(1), node.load_flag.eq(1),
+                             bus.restart.eq(c.READ_LATENCY == 1)]
                 m.next = "PASS"
 
             # -- a pass: p + 2 cycles; the cycle after an iteration decides ----------------
@@ -361,7 +367,7 @@ class Control(wiring.Component):
                     node.bit.eq((k < p) & ~clearing),
                     node.first.eq(k == 0),
                     node.write.eq((k >= 2) & ~last),
-                    bus.restart.eq(k == k_last),
+                    bus.restart.eq(k == k_restart),
                     node.latch.eq((k == 0) & (its != 0) & ~clearing),
                     pass_start.eq((k == 0) & ~clearing),
                 ]
@@ -475,10 +481,10 @@ class Control(wiring.Component):
                 m.d.comb += bus.enter.eq(1)
                 m.next = "READ_E1"
             with m.State("READ_E1"):
-                m.d.comb += node.load_sat.eq(1)
+                m.d.comb += [node.load_sat.eq(1), bus.restart.eq(c.READ_LATENCY == 2)]
                 m.next = "READ_E2"
             with m.State("READ_E2"):
-                m.d.comb += [node.load_flag.eq(1), bus.restart.eq(1)]
+                m.d.comb += [node.load_flag.eq(1), bus.restart.eq(c.READ_LATENCY == 1)]
                 m.next = "READ_PASS"
             with m.State("READ_PASS"):
                 m.d.comb += [node.bit.eq(k < p), node.first.eq(k == 0),

@@ -6,12 +6,15 @@ same word offsets in lock-step), which takes three adders, two counters and two 
 out of each of the 264 clusters. Timing, for block base ``B`` and precision ``p``
 (``top = B + pmax`` is the flag word)::
 
-    cycle      E0        E1        E2        k = 0 .. p-2    p-1, p    p + 1
-    raddr      -         -         top - p   R + 1           -         top - p
+    cycle      E0        E1        E2        k = 0 .. p-3    p-2, p-1   p         p + 1
+    raddr      -         top - p   R + 1     R + 1           -          top - p   R + 1
     waddr      top - 1   top       -         W (writes at k = 2 .. p+1, bit k - 2)
 
-``raddr`` is combinational (it feeds the RAMs' registered address); the W counter is loaded
-with bit 0 in cycle 0 (``first``) and counted on ``write``.
+``raddr`` is combinational (it feeds the RAMs' registered address); the word of an address
+reaches the nodes ``READ_LATENCY`` = 2 cycles later (the RAM's address register, then the
+register on its output), so the read counter restarts (``restart``) two cycles before a
+pass's cycle 0: in ``E1`` at block entry, in cycle ``p`` of the pass before. The W counter is
+loaded with bit 0's word (``top - p``) in cycle 0 (``first``) and counted on ``write``.
 """
 
 from __future__ import annotations
@@ -76,8 +79,8 @@ class Counters(wiring.Component):
         m.d.sync += r_cnt.eq(self.raddr)
         w_cnt = Signal(aw)
         with m.If(self.first):
-            # r_cnt holds bit 0 here; the first write (bit 0) is two cycles later.
-            m.d.sync += w_cnt.eq(r_cnt)
+            # Bit 0's word; the first write (bit 0) is two cycles later.
+            m.d.sync += w_cnt.eq(start)
         with m.Elif(self.write):
             m.d.sync += w_cnt.eq(w_cnt + 1)
         with m.If(self.write):

@@ -129,8 +129,9 @@ class ControlBus(wiring.Signature):
     enter : Out(1)
         Entry cycle ``E0``: the W port reads the Sat word ``base + pmax - 1``.
     restart : Out(1)
-        The read address goes to bit 0 (``base + pmax - p``) instead of counting up: in
-        ``E2`` and in cycle ``p + 1`` of every iteration.
+        The read address goes to bit 0 (``base + pmax - p``) instead of counting up,
+        ``READ_LATENCY`` = 2 cycles before a pass's cycle 0: in ``E1`` and in cycle ``p`` of
+        every iteration.
     raddr : Out(address_width)
         Port A (read) address of every RAM: the R counter (:class:`hdl.counters.Counters`,
         one for the whole array).

@@ -262,8 +262,14 @@ class HarmonicConfig:
         """Cycles of one iteration: p + 2 (serial sum, divide by 4 = write 2 cycles late)."""
         return precision + 2
 
-    #: Cycles to enter a block: Sat word, flag word, first read address (E0 E1 E2).
+    #: Cycles to enter a block: Sat word, flag word and first read address, the first word's
+    #: output register (E0 E1 E2).
     BLOCK_ENTER_CYCLES = 3
+    #: Cycles from a read address on the control bus to the nodes seeing that word's bits:
+    #: the RAM's registered address, then a register on its output (the RAM's clock-to-out
+    #: would otherwise start the node's longest path). The read counter restarts this many
+    #: cycles before a pass's cycle 0, so this costs no cycle (``hdl/counters.py``).
+    READ_LATENCY = 2
     #: Register stages between the control's FSM and the control bus (and the event
     #: engine's RAM port) that reach every node and RAM: the datapath runs this many cycles
     #: behind the FSM, and its flags come back as much later.

@@ -67,10 +67,11 @@ def cluster_run(config, base, p, values, const, north_row, iterations):
         await ctx.tick()
         ctx.set(dut.ctrl.enter, 0)
         ctx.set(nc.load_sat, 1)
+        ctx.set(dut.ctrl.restart, 1)             # READ_LATENCY = 2 cycles before cycle 0
         await ctx.tick()
+        ctx.set(dut.ctrl.restart, 0)
         ctx.set(nc.load_sat, 0)
         ctx.set(nc.load_flag, 1)
-        ctx.set(dut.ctrl.restart, 1)
         await ctx.tick()
         ctx.set(nc.load_flag, 0)
         for it in range(iterations):
@@ -80,7 +81,7 @@ def cluster_run(config, base, p, values, const, north_row, iterations):
                 ctx.set(nc.first, k == 0)
                 ctx.set(nc.write, k >= 2)
                 ctx.set(nc.latch, k == 0 and it > 0)
-                ctx.set(dut.ctrl.restart, k == p + 1)
+                ctx.set(dut.ctrl.restart, k == p + 2 - config.READ_LATENCY)
                 ctx.set(dut.north.rx, word(((int(v) >> k) & 1) if k < p else 0
                                             for v in north_row))
                 if k == 0 and it > 0:
