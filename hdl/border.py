@@ -140,7 +140,7 @@ class Border(wiring.Component):
                 ]
                 # Registered like the clusters' port A (READ_LATENCY), in step with them.
                 q = Signal(hi - lo, name=f"{side}_rdata_{k}", reset_less=True)
-                m.d.sync += q.eq(rd.data)
+                m.d[{1: "comb", 2: "sync"}[c.READ_LATENCY]] += q.eq(rd.data)
                 out_bits.append(q)
             # Gate to 0 outside a word, as the nodes do, so the edge nodes' carries flush.
             m.d.comb += getattr(self, side).eq(Cat(*out_bits) & node.bit.replicate(length))

@@ -123,7 +123,7 @@ class Cluster(wiring.Component):
         # RAM's clock-to-out would otherwise be the first 5.8 ns of the node -> neighbour's
         # adder -> changed path (nextpnr-ecp5). The read counter runs a cycle earlier.
         rdata = Signal(RAM_WIDTH, reset_less=True)
-        m.d.sync += rdata.eq(rd.data)
+        m.d[{1: "comb", 2: "sync"}[config.READ_LATENCY]] += rdata.eq(rd.data)
         node_wdata = Signal(RAM_WIDTH)
         m.d.comb += [
             rd.addr.eq(raddr),
