@@ -92,8 +92,10 @@ synth-top: $(STAMP)
 # DESIGN_SIZES), seeds one after the other; the tables go to build/timing/timing.{json,md}.
 TIMING_SIZES ?= small,large
 TIMING_SEEDS ?= 1,2,3
+TIMING_ROUTER ?= router1
 timing: $(STAMP)
-	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) --out build/timing
+	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) \
+		--router $(TIMING_ROUTER) --out build/timing
 
 # verilator --lint-only -Wall on the default design, with the waivers of gen/verilator_lint.vlt
 lint: $(STAMP)

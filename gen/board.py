@@ -27,7 +27,7 @@ import numpy as np
 
 from gen import simulate
 from gen.options import Staging, UsageError
-from gen.timing import ToolNotFoundError, find_tool
+from gen.timing import ROUTERS, ToolNotFoundError, find_tool
 from hdl.board import BOARDS, BoardTop, clocks_per_bit, pll_dividers
 from hdl.emit import CLUSTER_MODULE, cluster_verilog
 from hdl.params import HarmonicConfig
@@ -61,6 +61,9 @@ def add_build_args(p) -> None:
     p.add_argument("--board", required=True, help=f"one of {', '.join(BOARDS)}")
     _add_overrides(p)
     p.add_argument("--seed", type=int, default=1, help="nextpnr placement seed")
+    p.add_argument("--router", choices=ROUTERS, default=ROUTERS[0],
+                   help="nextpnr router (default %(default)s; try router2 for the large "
+                        "arrays, where router1 stalls in congestion)")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("-q", "--quiet", action="store_true")
 
@@ -129,7 +132,8 @@ def board_spec(args):
     return spec
 
 
-def build_board(spec, out: Path, *, seed: int = 1, quiet: bool = True) -> dict:
+def build_board(spec, out: Path, *, seed: int = 1, router: str = ROUTERS[0],
+                quiet: bool = True) -> dict:
     """Bitstream and reports of ``spec``'s design in ``out`` (see the module description).
 
     Returns
@@ -152,27 +156,30 @@ def build_board(spec, out: Path, *, seed: int = 1, quiet: bool = True) -> dict:
     say(f"elaborated {spec.config.describe()} in {elaborate_s:.0f} s; Yosys synth_ecp5 ...")
     synth_s = _tool([*yosys, "-q", "-l", f"{NAME}.rpt", f"{NAME}.ys"], out, "yosys.log",
                     "Yosys synth_ecp5")
-    say(f"synthesised in {synth_s:.0f} s; nextpnr-ecp5 (seed {seed}) ...")
+    say(f"synthesised in {synth_s:.0f} s; nextpnr-ecp5 (seed {seed}, {router}) ...")
     pnr_s = _tool([*nextpnr, NEXTPNR_DEVICE[spec.part], "--package", spec.package,
                   "--speed", str(platform.speed), "--json", f"{NAME}.json", "--lpf",
                   f"{NAME}.lpf", "--textcfg", f"{NAME}.config", "--report", "nextpnr.json",
-                   "--seed", str(seed), "--timing-allow-fail", "--log", f"{NAME}.tim"],
+                   "--seed", str(seed), "--router", router, "--timing-allow-fail",
+                   "--log", f"{NAME}.tim"],
                   out, "nextpnr.log", "nextpnr-ecp5")
     say(f"placed and routed in {pnr_s:.0f} s; ecppack ...")
     pack_s = _tool([*ecppack, "--compress", "--input", f"{NAME}.config", "--bit",
                     f"{NAME}.bit", "--svf", f"{NAME}.svf"], out, "ecppack.log", "ecppack")
-    return write_reports(spec, out, seed, {
+    return write_reports(spec, out, seed, router=router, seconds={
         "elaborate": round(elaborate_s, 1), "yosys": round(synth_s, 1),
         "nextpnr": round(pnr_s, 1), "ecppack": round(pack_s, 1),
         "total": round(time.monotonic() - t_start, 1)})
 
 
-def write_reports(spec, out: Path, seed: int, seconds: dict) -> dict:
+def write_reports(spec, out: Path, seed: int, *, seconds: dict,
+                  router: str = ROUTERS[0]) -> dict:
     """``report.json`` and ``report.md`` of a finished build in ``out`` (from nextpnr's
     report and the bitstream); returns the report."""
     out = Path(out)
     pnr = json.loads((out / "nextpnr.json").read_text())
     report = _report(spec, out, pnr, seed, seconds)
+    report["router"] = router
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (out / "report.md").write_text(_table(report))
     return report
@@ -240,7 +247,8 @@ def _table(r: dict) -> str:
     for net, v in r["clocks"].items():
         rows.append((f"fmax {net}", f"{v['achieved_mhz']} MHz (constraint "
                                     f"{v['constraint_mhz']} MHz)"))
-    rows.append(("meets timing", str(r["meets_timing"])))
+    rows.append(("meets timing", f"{r['meets_timing']} (seed {r['seed']}, "
+                                 f"{r.get('router', ROUTERS[0])})"))
     rows.append(("UART", f"{r['baud']} baud, {r['clocks_per_bit']} clocks per bit, "
                          f"{r['uart']['line_bytes_per_s']:.0f} bytes/s on the line"))
     for name in ("load", "verify", "read_values"):
@@ -261,7 +269,8 @@ def cmd_build(args) -> int:
     staging = Staging(Path(args.out))
     try:
         with staging as tmp:
-            report = build_board(spec, tmp, seed=args.seed, quiet=args.quiet)
+            report = build_board(spec, tmp, seed=args.seed, router=args.router,
+                                 quiet=args.quiet)
     except (ToolNotFoundError, BuildError) as exc:
         raise UsageError(str(exc)) from None
     u = report["utilization"]

@@ -42,7 +42,7 @@ from pathlib import Path
 from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
-__all__ = ["FAMILIES", "DESIGN_SIZES", "ToolNotFoundError", "TimingError", "find_tool",
+__all__ = ["FAMILIES", "DESIGN_SIZES", "ROUTERS", "ToolNotFoundError", "TimingError", "find_tool",
            "critical_path", "estimate_fmax", "design_timing", "design_table", "format_table",
            "main"]
 
@@ -65,6 +65,11 @@ DESIGN_SIZES = {
     "small": HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=64),
     "large": HarmonicConfig(array=(30, 72), blocks=(2, 2), pmax=64),
 }
+
+
+#: nextpnr routers (``--router``), the default first: router2 copes better with the
+#: congestion of the large arrays.
+ROUTERS = ("router1", "router2")
 
 
 class ToolNotFoundError(RuntimeError):
@@ -183,7 +188,7 @@ def critical_path(report: dict) -> dict | None:
 def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 3),
                   freq_mhz: float = CLOCK_MHZ, device: str | None = None,
                   package: str | None = None, work_dir=None, jobs: int | None = None,
-                  timeout: float | None = None) -> dict:
+                  timeout: float | None = None, router: str = ROUTERS[0]) -> dict:
     """Synthesise ``verilog_path`` and place and route it once per seed; report fmax.
 
     Parameters
@@ -207,6 +212,8 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         Place-and-route runs in parallel; default one per seed, at most one per CPU.
     timeout : float, optional
         Seconds allowed for each tool run.
+    router : ``"router1"`` or ``"router2"``
+        nextpnr's router (``--router``); router2 copes better with a congested large design.
 
     Returns
     -------
@@ -263,8 +270,8 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         def pnr(seed):
             report = work / f"{top}_{family}_seed{seed}.json"
             cmd = [*nextpnr, f"--{device}", "--package", package, "--json", netlist,
-                   "--freq", f"{freq_mhz:g}", "--seed", str(seed), "--timing-allow-fail",
-                   "--report", report.name]
+                   "--freq", f"{freq_mhz:g}", "--seed", str(seed), "--router", router,
+                   "--timing-allow-fail", "--report", report.name]
             seconds = _run(cmd, work, work / f"{top}_{family}_seed{seed}.log",
                            f"nextpnr-{family} (seed {seed})", timeout, keep)
             data = json.loads(report.read_text())
@@ -292,6 +299,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         "package": package,
         "top": top,
         "target_mhz": freq_mhz,
+        "router": router,
         "synth_seconds": round(synth_s, 2),
         "runs": runs,
         "fmax_min": min(fmax),
@@ -330,7 +338,8 @@ def format_table(result: dict) -> str:
 
 
 def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MHZ,
-                  timeout: float | None = None, progress=None) -> dict:
+                  timeout: float | None = None, progress=None,
+                  router: str = ROUTERS[0]) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
     Seeds run one after the other (``jobs=1``): a whole-design run takes minutes and the
@@ -356,7 +365,7 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
         if progress is not None:
             progress(f"{name}: {config.describe()}: synthesis and {len(seeds)} seed(s)")
         result = estimate_fmax(src, "top", family="ecp5", seeds=seeds, freq_mhz=freq_mhz,
-                               work_dir=work, jobs=1, timeout=timeout)
+                               work_dir=work, jobs=1, timeout=timeout, router=router)
         results[name] = {"config": config.as_dict(), **result}
         if progress is not None:
             progress(format_table(result))
@@ -387,7 +396,8 @@ def _design_main(args) -> int:
         raise ValueError("--design needs --out DIR")
     sizes = [s.strip() for s in args.design.split(",") if s.strip()]
     results = design_timing(sizes, args.out, seeds=seeds, freq_mhz=args.freq,
-                            progress=lambda text: print(text, flush=True))
+                            progress=lambda text: print(text, flush=True),
+                            router=args.router)
     out = Path(args.out)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "timing.md").write_text(design_table(results))
@@ -408,6 +418,8 @@ def main(argv=None) -> int:
     parser.add_argument("--family", choices=sorted(FAMILIES), default="ecp5")
     parser.add_argument("--seeds", default="1,2,3", help="comma-separated nextpnr seeds")
     parser.add_argument("--freq", type=float, default=CLOCK_MHZ, help="target clock in MHz")
+    parser.add_argument("--router", choices=ROUTERS, default=ROUTERS[0],
+                        help="nextpnr router (default %(default)s)")
     parser.add_argument("--device", help="nextpnr device option, e.g. 85k, 25k, hx8k, up5k")
     parser.add_argument("--package", help="package, e.g. CABGA756, ct256")
     parser.add_argument("--work-dir", help="keep netlists, reports and logs here")
@@ -425,7 +437,7 @@ def main(argv=None) -> int:
             raise ValueError("give Verilog file(s) and --top, or --design SIZES --out DIR")
         result = estimate_fmax(args.verilog, args.top, family=args.family, seeds=seeds,
                                freq_mhz=args.freq, device=args.device, package=args.package,
-                               work_dir=args.work_dir)
+                               work_dir=args.work_dir, router=args.router)
     except (ValueError, ToolNotFoundError, TimingError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -23,7 +23,7 @@ from amaranth.lib.wiring import In, Out
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
-from hdl.params import FLAG_OR_FANIN, HarmonicConfig
+from hdl.params import FLAG_OR_FANIN, HOST_PORT_LATENCY, HarmonicConfig
 
 __all__ = ["ArrayDatapath", "Array"]
 
@@ -145,8 +145,12 @@ class ArrayDatapath(wiring.Component):
         ]
 
         # -- Host word access: address and data to all, write strobe and read mux by index --
-        sel_q = Signal.like(host.cluster)   # read data is one cycle late, so is its select
-        m.d.sync += sel_q.eq(host.cluster)
+        # Read data is HOST_PORT_LATENCY cycles late, so is its select.
+        sel_q = host.cluster
+        for i in range(HOST_PORT_LATENCY):
+            later = Signal.like(host.cluster, name=f"sel_q{i}")
+            m.d.sync += later.eq(sel_q)
+            sel_q = later
         for k, cl in enumerate(flat):
             m.d.comb += [
                 cl.host.addr.eq(host.addr),

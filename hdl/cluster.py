@@ -26,7 +26,7 @@ from amaranth.lib.wiring import In, Out
 
 from hdl.links import ControlBus, EdgeLink, HostWordLink
 from hdl.node import Node
-from hdl.params import RAM_DEPTH, RAM_WIDTH, HarmonicConfig
+from hdl.params import HOST_PORT_LATENCY, RAM_DEPTH, RAM_WIDTH, HarmonicConfig
 
 __all__ = ["Cluster", "ClusterInstance"]
 
@@ -124,6 +124,10 @@ class Cluster(wiring.Component):
         # adder -> changed path (nextpnr-ecp5). The read counter runs a cycle earlier.
         rdata = Signal(RAM_WIDTH, reset_less=True)
         m.d[{1: "comb", 2: "sync"}[config.READ_LATENCY]] += rdata.eq(rd.data)
+        # Port B's word to the host port is registered too (HOST_PORT_LATENCY = 2), before
+        # the array's read multiplexer; the nodes' block-entry loads take it directly.
+        host_rdata = Signal(RAM_WIDTH, reset_less=True)
+        m.d[{1: "comb", 2: "sync"}[HOST_PORT_LATENCY]] += host_rdata.eq(rb.data)
         node_wdata = Signal(RAM_WIDTH)
         m.d.comb += [
             rd.addr.eq(raddr),
@@ -131,7 +135,7 @@ class Cluster(wiring.Component):
             rb.addr.eq(waddr),
             wr.en.eq(node_ctrl.write | host.we),
             wr.data.eq(Mux(node_ctrl.write, node_wdata, host.wdata)),
-            host.rdata.eq(rb.data),
+            host.rdata.eq(host_rdata),
         ]
 
         # -- Nodes and their links ----------------------------------------------------------

@@ -18,13 +18,15 @@ update). The Sat word is a value word (bit ``pmax - 1``), so a goal's Sat bit is
 
 Timing: ``HarmonicConfig.event_cycles()`` cycles, t = 0 the take cycle. The RAM port's
 address, write strobe and data are registers, staged ``BUS_LATENCY`` times more like the
-control bus, and the word read is registered before it is modified: what the engine sets in
-cycle t reaches the RAM in t + 1 + d (d = ``BUS_LATENCY``) and a word read comes back in
-t + 3 + d. The flag and Sat words are read first (set at t = 0, 1), then word w is read
-(set at 2 + 2w, even) and written (set at 5 + d + hold + 2w, odd, ``hold`` in 0, 1), so they
-never meet at the port; ``done`` is high when the RAM writes the flag word (w = pmax), in the
-last cycle. With d = 1: 8 + 2 * (pmax + 1) cycles (3 + 2 * (pmax + 1) before the port was
-registered).
+control bus; the port's word comes ``HOST_PORT_LATENCY`` cycles after its address (each
+cluster registers its port B output) and is registered again before it is modified: what the
+engine sets in cycle t reaches the RAM in t + 1 + d (d = ``BUS_LATENCY``) and a word read
+comes back in t + 3 + r (r = d + ``HOST_PORT_LATENCY`` - 1). The flag and Sat words are read
+first (set at t = 0, 1), then word w is read (set at 2 + 2w, even) and written (set at
+5 + r + hold + 2w, odd, ``hold`` in 0, 1), so they never meet at the port; ``done`` is high
+when the RAM writes the flag word (w = pmax), in the last cycle. With d = 1 and
+``HOST_PORT_LATENCY`` = 2 (r = 2, hold = 0): 8 + 2 * (pmax + 1) cycles, as with the
+unregistered port (r = 1, hold = 1), 3 + 2 * (pmax + 1) before the bus was registered.
 
 Which events are taken, when, and where the run goes afterwards is the control's rule
 (:class:`hdl.control.Control`); the engine only applies the one event it is given.
@@ -37,7 +39,7 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.links import ArrayHostLink
-from hdl.params import RAM_WIDTH, HarmonicConfig
+from hdl.params import HOST_PORT_LATENCY, RAM_WIDTH, HarmonicConfig
 
 __all__ = ["EventEngine", "EventLayout", "EVENT_CODES"]
 
@@ -124,7 +126,7 @@ class EventEngine(wiring.Component):
         addr = Signal(c.address_width)
         we = Signal()
         wdata = Signal(RAM_WIDTH)
-        rdata = Signal(RAM_WIDTH)                # the word read two cycles ago
+        rdata = Signal(RAM_WIDTH)                # the word whose address left 2 + r ago
         m.d.sync += rdata.eq(ram.rdata)
         # The port goes through as many more register stages as the control bus does
         # (BUS_LATENCY), so the RAMs see the engine's accesses in the order the control
@@ -163,10 +165,11 @@ class EventEngine(wiring.Component):
         # -- the sequence (module docstring, Timing): cycle t of the event -----------------
         # The RAM sees at t + 1 + d what is set at t. Reads are set at even t, writes at odd
         # t, so they never meet at the port; a word read at t_r is back (registered) at
-        # t_r + 3 + d, and its write is set at the next odd cycle, `hold` cycles later.
+        # t_r + 3 + r, and its write is set at the next odd cycle, `hold` cycles later.
         d = c.BUS_LATENCY
-        hold = 2 * (-(-d // 2)) - d
-        first_write = 5 + d + hold
+        r = d + HOST_PORT_LATENCY - 1
+        hold = 2 * (-(-r // 2)) - r
+        first_write = 5 + r + hold
         last_write = first_write + 2 * c.pmax  # the flag word (w = pmax)
         held = rdata
         for i in range(hold):
@@ -199,9 +202,9 @@ class EventEngine(wiring.Component):
                 # node's pattern into word 0 of the next block (the seed-6 miscount).
                 m.d.sync += [addr.eq(wnext), wnext.eq(wnext + 1), we.eq(1),
                              wdata.eq(new_word), word.eq(word + 1)]
-            with m.If(t == 3 + d):               # the flag word's bit is back
+            with m.If(t == 3 + r):               # the flag word's bit is back
                 m.d.sync += const.eq(node_bit)
-            with m.If(t == 4 + d):               # the Sat word's bit
+            with m.If(t == 4 + r):               # the Sat word's bit
                 m.d.sync += sat.eq(node_bit)
             with m.If(t == last):
                 m.d.sync += busy.eq(0)

@@ -166,7 +166,7 @@ class HostWordLink(wiring.Signature):
     """Host access to whole words of one cluster RAM (through its W port).
 
     Used only while the controller is idle. A write is done in the cycle ``we`` is high; a
-    read returns the word at ``addr`` in the next cycle.
+    read returns the word at ``addr`` ``HOST_PORT_LATENCY`` (2) cycles later.
 
     Members
     -------
@@ -177,7 +177,7 @@ class HostWordLink(wiring.Signature):
     we : Out(1)
         Write strobe.
     rdata : In(18)
-        Word read at the ``addr`` of the previous cycle.
+        Word read at the ``addr`` of ``HOST_PORT_LATENCY`` cycles before.
     """
 
     def __init__(self, config: HarmonicConfig):
@@ -211,7 +211,7 @@ class ArrayHostLink(wiring.Signature):
     we : Out(1)
         Write strobe (ignored while the array is busy).
     rdata : In(18)
-        Word read at the ``cluster``/``addr`` of the previous cycle.
+        Word read at the ``cluster``/``addr`` of ``HOST_PORT_LATENCY`` cycles before.
     stuck : In(18)
         Stuck flags latched by the nodes of ``cluster`` after the last iteration
         (combinational from ``cluster``).

@@ -29,6 +29,7 @@ __all__ = [
     "EVENT_LATENCY",
     "EVENT_INPUT_STAGES",
     "FLAG_OR_FANIN",
+    "HOST_PORT_LATENCY",
     "HOST_READ_LATENCY",
     "EVENT_CYCLE_DELAY",
     "POSITION_LATENCY",
@@ -65,9 +66,15 @@ EVENT_LATENCY = EVENT_INPUT_STAGES
 #: An ``EVENT`` or ``ROBOT_OBSTACLE`` write in bus cycle w gets the counter of cycle
 #: w + EVENT_CYCLE_DELAY as its ``EVENT_CYCLE`` (the cycle of its first input stage).
 EVENT_CYCLE_DELAY = 1
-#: Cycles from a host bus read to its answer (``hdl/host.py``: the register value registered,
-#: then the output stage).
-HOST_READ_LATENCY = 2
+#: Cycles from an address on the array's host word port (``hdl/links.py``,
+#: ``ArrayHostLink``) to its word at the port's output: the RAM's address register, then a
+#: register on each cluster's port B output, so that the RAM's clock-to-out (5.8 ns on the
+#: ECP5) does not start the path through the array's read multiplexer.
+HOST_PORT_LATENCY = 2
+#: Cycles from a host bus read to its answer (``hdl/host.py``), every register and RAM word
+#: alike: the RAM port's latency (a register's value is staged as often), then the output
+#: stage.
+HOST_READ_LATENCY = HOST_PORT_LATENCY + 1
 #: A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's selects and
 #: the top's robot-block compare in cycle c + POSITION_LATENCY (``hdl/top.py``: the host's
 #: register, the register after the position module, then the selects' and the compare's
@@ -312,10 +319,13 @@ class HarmonicConfig:
 
     def event_cycles(self) -> int:
         """Cycles to apply one goal/obstacle event: take it, read the node's flag and Sat
-        words, then read-modify-write its ``pmax + 1`` words, two cycles each, with reads
-        returning two cycles late, behind the bus's register stage (``hdl/events.py``)."""
+        words, then read-modify-write its ``pmax + 1`` words, two cycles each. A word read is
+        back ``3 + r`` cycles after the engine sets its address (``r = BUS_LATENCY +
+        HOST_PORT_LATENCY - 1``) and written at the next odd cycle; the last write reaches
+        the RAM ``1 + BUS_LATENCY`` cycles after it is set (``hdl/events.py``)."""
         d = self.BUS_LATENCY
-        return 5 + d + 2 * (-(-d // 2)) + 2 * self.words_per_block
+        r = d + HOST_PORT_LATENCY - 1
+        return 5 + d + 2 * (-(-r // 2)) + 2 * self.words_per_block
 
     # -- reporting ------------------------------------------------------------------------
     def as_dict(self) -> dict:

@@ -12,7 +12,7 @@ from amaranth.sim import Simulator
 
 from hdl.cluster import Cluster
 from hdl.counters import WithCounters
-from hdl.params import HarmonicConfig
+from hdl.params import HOST_PORT_LATENCY, HarmonicConfig
 
 ROWS, COLS = 3, 6
 
@@ -55,9 +55,9 @@ def cluster_run(config, base, p, values, const, north_row, iterations):
         ctx.set(dut.host.wdata, word(const.flat))
         await ctx.tick()
         ctx.set(dut.host.we, 0)
-        # Host read-back of the flag word (one cycle latency).
+        # Host read-back of the flag word (HOST_PORT_LATENCY cycles).
         ctx.set(dut.host.addr, top)
-        await ctx.tick()
+        await ctx.tick().repeat(HOST_PORT_LATENCY)
         assert ctx.get(dut.host.rdata) == word(const.flat)
 
         ctx.set(dut.ctrl.base, base)
@@ -104,7 +104,7 @@ def cluster_run(config, base, p, values, const, north_row, iterations):
         words = []
         for k in range(p):
             ctx.set(dut.host.addr, base + config.value_address(p, k))
-            await ctx.tick()
+            await ctx.tick().repeat(HOST_PORT_LATENCY)
             words.append(ctx.get(dut.host.rdata))
         rec["final"] = np.array([sum(((w >> i) & 1) << k for k, w in enumerate(words))
                                  for i in range(ROWS * COLS)], dtype=object).reshape(ROWS, COLS)

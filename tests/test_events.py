@@ -1,19 +1,19 @@
 """The event engine on its own: every command on every kind of node, against a block RAM.
 
-The engine drives one 1024 x 18 RAM as the array's host word port would (read data one cycle
-late); the test checks the node's words after the event, that no other node's bit moved, and
+The engine drives one 1024 x 18 RAM as the array's host word port would (read data
+``HOST_PORT_LATENCY`` cycles late); the test checks the node's words after the event, that no other node's bit moved, and
 the cycles against ``HarmonicConfig.event_cycles()``.
 """
 
 import random
 
 import pytest
-from amaranth.hdl import Elaboratable, Module
+from amaranth.hdl import Elaboratable, Module, Signal
 from amaranth.lib import memory
 from amaranth.sim import Simulator
 
 from hdl.events import EVENT_CODES, EventEngine, EventLayout
-from hdl.params import RAM_DEPTH, RAM_WIDTH, HarmonicConfig
+from hdl.params import HOST_PORT_LATENCY, RAM_DEPTH, RAM_WIDTH, HarmonicConfig
 
 CONFIG = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(1, 2), pmax=12,
                         schedule=(6, 12), iters=3)
@@ -21,7 +21,8 @@ BLOCK, BIT, P = 1, 7, 6
 
 
 class EngineAndRam(Elaboratable):
-    """The engine with one cluster RAM on its word port."""
+    """The engine with one cluster RAM on its word port, whose output is registered
+    ``HOST_PORT_LATENCY - 1`` times as a cluster's port B is."""
 
     def __init__(self, config, init):
         self.engine = EventEngine(config)
@@ -35,8 +36,13 @@ class EngineAndRam(Elaboratable):
                                                           init=self.init)
         rd, wr = ram.read_port(), ram.write_port()
         m.d.comb += [rd.addr.eq(engine.ram.addr), wr.addr.eq(engine.ram.addr),
-                     wr.data.eq(engine.ram.wdata), wr.en.eq(engine.ram.we),
-                     engine.ram.rdata.eq(rd.data)]
+                     wr.data.eq(engine.ram.wdata), wr.en.eq(engine.ram.we)]
+        data = rd.data
+        for i in range(HOST_PORT_LATENCY - 1):
+            later = Signal.like(data, name=f"rdata_q{i}")
+            m.d.sync += later.eq(data)
+            data = later
+        m.d.comb += engine.ram.rdata.eq(data)
         return m
 
 

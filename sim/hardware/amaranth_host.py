@@ -7,7 +7,7 @@ the cocotb testbench (:mod:`sim.hardware.host`), through ``ctx.set``/``ctx.get``
 
 from __future__ import annotations
 
-from hdl.params import HarmonicConfig
+from hdl.params import HOST_READ_LATENCY, HarmonicConfig
 from sim.hardware.host import HostSession
 
 __all__ = ["AmaranthBus", "amaranth_session"]
@@ -33,8 +33,8 @@ class AmaranthBus:
         ctx, bus = self.ctx, self.bus
         addrs = list(addrs)
         out = []
-        for i in range(len(addrs) + 2):
-            if i >= 2:
+        for i in range(len(addrs) + HOST_READ_LATENCY):
+            if i >= HOST_READ_LATENCY:
                 assert ctx.get(bus.rvalid)
                 out.append(ctx.get(bus.rdata))
             if i < len(addrs):

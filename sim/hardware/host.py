@@ -19,15 +19,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hdl.host import ID_VALUE, REGISTERS
-from hdl.params import HarmonicConfig
+from hdl.params import HOST_READ_LATENCY, HarmonicConfig
 from sim.hardware.codec import (Decision, Status, cell_centre, event_word, load_items,
                                 unpack_values, value_addresses)
 
 __all__ = ["HostSession", "Counters", "HardwareError", "EVENT_LEAD"]
 
-#: Cycles between reading the counter and an event write taking effect (two-cycle read
-#: latency of the counter's high word, then the write).
-EVENT_LEAD = 4
+#: Cycles between reading the counter and an event write taking effect: ``clock()`` reads
+#: ``CYCLES_LO`` second of three, waits for the last answer, then the write's cycle.
+EVENT_LEAD = 2 + HOST_READ_LATENCY
 
 
 class HardwareError(RuntimeError):

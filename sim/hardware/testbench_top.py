@@ -31,7 +31,7 @@ from cocotb.triggers import FallingEdge, Timer
 from cocotb.utils import get_sim_time
 
 from hdl.host import REGISTERS
-from hdl.params import HarmonicConfig
+from hdl.params import HOST_READ_LATENCY, HarmonicConfig
 from sim.hardware.codec import Status
 from sim.hardware.host import HostSession
 from sim.hardware.job import read_decisions, run_record
@@ -65,12 +65,12 @@ class CocotbBus:
         self.dut.bus__we.value = 0
 
     async def read_many(self, addrs) -> list[int]:
-        """Pipelined reads: one issued per cycle, each answered two cycles later."""
+        """Pipelined reads: one issued per cycle, each answered HOST_READ_LATENCY cycles later."""
         addrs = list(addrs)
         out = []
-        for i in range(len(addrs) + 2):
+        for i in range(len(addrs) + HOST_READ_LATENCY):
             await FallingEdge(self.clk)
-            if i >= 2:
+            if i >= HOST_READ_LATENCY:
                 assert int(self.dut.bus__rvalid.value) == 1
                 out.append(int(self.dut.bus__rdata.value))
             if i < len(addrs):
