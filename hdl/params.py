@@ -28,6 +28,7 @@ __all__ = [
     "CLOCK_MHZ",
     "EVENT_LATENCY",
     "EVENT_INPUT_STAGES",
+    "EVENT_CYCLE_READ",
     "FLAG_OR_FANIN",
     "HOST_PORT_LATENCY",
     "HOST_READ_LATENCY",
@@ -56,13 +57,17 @@ CLOCK_MHZ = 150
 #: (``hdl/array.py``): at most three LUT4 levels between two registers.
 FLAG_OR_FANIN = 16
 #: Register stages between the host's ``EVENT`` write and the control's event FIFO
-#: (``hdl/top.py``): the host's (x, y) registered, then (block, cluster, bit, flag address)
-#: registered.
-EVENT_INPUT_STAGES = 2
+#: (``hdl/top.py``): the host's (x, y) registered, the position module's (block, local x,
+#: local y) registered, then (block, cluster, bit, flag address) registered.
+EVENT_INPUT_STAGES = 3
 #: An event accepted by the host interface when the cycle counter reads c (its first
 #: register stage, ``EVENT_CYCLE``) is seen by the control from cycle c + EVENT_LATENCY on:
-#: the second stage, then the event FIFO.
+#: the later stages, then the event FIFO.
 EVENT_LATENCY = EVENT_INPUT_STAGES
+#: An ``EVENT`` or ``ROBOT_OBSTACLE`` write in bus cycle w is in ``EVENT_CYCLE`` and in
+#: ``STATUS[6]`` (dropped) for the reads issued from cycle w + EVENT_CYCLE_READ on (the
+#: host interface latches them when the last input stage pushes the event, or drops it).
+EVENT_CYCLE_READ = EVENT_INPUT_STAGES + 1
 #: An ``EVENT`` or ``ROBOT_OBSTACLE`` write in bus cycle w gets the counter of cycle
 #: w + EVENT_CYCLE_DELAY as its ``EVENT_CYCLE`` (the cycle of its first input stage).
 EVENT_CYCLE_DELAY = 1

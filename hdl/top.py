@@ -103,9 +103,16 @@ class HarmonicTop(wiring.Component):
         ]
 
         # -- RAM word port: the control while it applies an event, else the host ----------
+        # Who drives the port is a register: the engine's first access reaches the RAM
+        # 1 + BUS_LATENCY cycles after its take cycle, so the flag set in the take cycle is
+        # early enough, and the event FIFO -> take -> owner path no longer runs into every
+        # cluster's write enable. The host's window closes with it, a cycle after the take
+        # and after a run starts (the datapath runs BUS_LATENCY behind the FSM, so a host
+        # access in that cycle still lands before the first access of the engine or a run).
+        engine_port = Signal()
         ram_free = Signal()
-        m.d.comb += ram_free.eq(ctl.stopped & ~ctl.ram_active)
-        with m.If(ctl.ram_active):
+        m.d.sync += [engine_port.eq(ctl.ram_active), ram_free.eq(ctl.stopped & ~ctl.ram_active)]
+        with m.If(engine_port):
             m.d.comb += [
                 dp.host.cluster.eq(ctl.ram.cluster),
                 dp.host.addr.eq(ctl.ram.addr),
@@ -145,21 +152,31 @@ class HarmonicTop(wiring.Component):
         m.d.comb += [host.levels[i].eq(ctl.levels[i]) for i in range(len(ctl.levels))]
         m.d.comb += host.n_levels.eq(ctl.n_levels)
 
-        # -- events: (x, y) registered, -> (block, cluster, bit) registered, then the FIFO ----
+        # -- events: (x, y) registered, -> position registered, -> (block, cluster, bit)
+        # registered, then the FIFO (EVENT_INPUT_STAGES = 3) ----------------------------------
         in_x, in_y = Signal.like(host.event_x), Signal.like(host.event_y)
         in_kind, in_valid = Signal.like(host.event_kind), Signal()
         m.d.sync += [in_x.eq(host.event_x), in_y.eq(host.event_y),
                      in_kind.eq(host.event_kind), in_valid.eq(host.event_xy_valid)]
-        # The event's cycle is the counter as the second stage takes it: the host sees the
-        # EVENT_CYCLE of a one-stage path (the cycle after its write), the control takes the
-        # event a cycle later (EVENT_LATENCY = EVENT_INPUT_STAGES).
-        ev_cycle = Signal(32)
-        m.d.sync += ev_cycle.eq(ctl.cycles[:32])
+        # The event's cycle is the counter as the second stage takes it, carried along: the
+        # host sees the EVENT_CYCLE of a one-stage path (the cycle after its write), the
+        # control takes the event two cycles later (EVENT_LATENCY = EVENT_INPUT_STAGES).
+        ev_cycle, at_cycle = Signal(32), Signal(32)
+        m.d.sync += [ev_cycle.eq(ctl.cycles[:32]), at_cycle.eq(ev_cycle)]
         m.d.comb += [event_pos.x.eq(in_x), event_pos.y.eq(in_y)]
+        # Second stage: the position module's outputs. Its comparisons and subtractions are
+        # carry chains; the cluster and bit tables, their adders and the division of the
+        # local column by the cluster width follow in the third stage.
+        at_valid, at_inside = Signal(), Signal()
+        at_kind = Signal.like(in_kind)
+        at_block = Signal.like(event_pos.block)
+        lx, ly = Signal.like(event_pos.local_x), Signal.like(event_pos.local_y)
+        m.d.sync += [at_valid.eq(in_valid), at_inside.eq(event_pos.inside),
+                     at_kind.eq(in_kind), at_block.eq(event_pos.block),
+                     lx.eq(event_pos.local_x), ly.eq(event_pos.local_y)]
         ev_valid = Signal()
         ev_inside = Signal()
         ev = Signal.like(ctl.event)
-        lx, ly = event_pos.local_x, event_pos.local_y
         # Flag-word address of every block: constants, so the event carries its address
         # (no product between the FIFO and the RAMs).
         tops = ValueArray(Const(b * c.words_per_block + c.flag_address, c.address_width)
@@ -169,11 +186,11 @@ class HarmonicTop(wiring.Component):
         first_cluster = ValueArray(Const(i * gc, len(ev.cluster)) for i in range(max(2, gr)))
         first_bit = ValueArray(Const(r * cc, len(ev.bit)) for r in range(max(2, cr)))
         m.d.sync += [
-            ev_valid.eq(in_valid),
-            ev_inside.eq(event_pos.inside),
-            ev.kind.eq(in_kind),
-            ev.block.eq(event_pos.block),
-            ev.top.eq(tops[event_pos.block]),
+            ev_valid.eq(at_valid),
+            ev_inside.eq(at_inside),
+            ev.kind.eq(at_kind),
+            ev.block.eq(at_block),
+            ev.top.eq(tops[at_block]),
             ev.cluster.eq(first_cluster[ly // cr] + lx // cc),
             ev.bit.eq(first_bit[ly % cr] + lx % cc),
         ]
@@ -183,7 +200,7 @@ class HarmonicTop(wiring.Component):
             ctl.event.eq(ev),
             ctl.event_valid.eq(push),
             host.event_pushed.eq(push),
-            host.event_cycle.eq(ev_cycle),
+            host.event_cycle.eq(at_cycle),
             host.event_dropped.eq(ev_valid & ~push),
         ]
 

@@ -5,7 +5,7 @@ import pytest
 from amaranth.sim import Simulator
 
 from hdl.host import ID_VALUE, REGISTERS
-from hdl.params import HarmonicConfig
+from hdl.params import EVENT_CYCLE_READ, HarmonicConfig
 from hdl.top import HarmonicTop
 from sim import golden
 from sim.golden import bignum
@@ -44,7 +44,7 @@ def rtl_run(config, problem, events=(), monitor=None):
         for at, kind, x, y in events:
             await host.bus.wait(max(1, at - clock))
             await host.event(kind, x, y)
-            await host.bus.wait(2)
+            await host.bus.wait(EVENT_CYCLE_READ - 1)
             accepted.append((await host.read(REGISTERS["EVENT_CYCLE"]), kind, x, y))
             clock = at + 6
         status = await host.wait_done(poll=64)

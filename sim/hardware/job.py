@@ -12,15 +12,16 @@ from __future__ import annotations
 import time
 
 from hdl.host import REGISTERS
-from hdl.params import HOST_READ_LATENCY, HarmonicConfig
+from hdl.params import EVENT_CYCLE_READ, HOST_READ_LATENCY, HarmonicConfig
 from sim.hardware.codec import Status
 from sim.hardware.host import HardwareError, HostSession
 
 __all__ = ["run_job", "config_words", "read_decisions", "run_record"]
 
-#: Clocks between an event write and the read of its acceptance, and the clocks the job
-#: counts for that exchange: the write, the wait, two reads and their answer, one spare.
-EVENT_SETTLE = 2
+#: Clocks between an event write and the read of its acceptance (``STATUS`` first, so from
+#: ``EVENT_CYCLE_READ`` on), and the clocks the job counts for that exchange: the write, the
+#: wait, two reads and their answer, one spare.
+EVENT_SETTLE = EVENT_CYCLE_READ - 1
 EVENT_STEP = 1 + EVENT_SETTLE + 2 + HOST_READ_LATENCY + 1
 
 

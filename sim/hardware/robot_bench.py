@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from hdl.host import REGISTERS
-from hdl.params import HarmonicConfig
+from hdl.params import EVENT_CYCLE_READ, HarmonicConfig
 from sim import golden
 from sim.golden import bignum
 from sim.hardware.codec import Decision, Status, event_word
@@ -100,6 +100,9 @@ async def robot_job(transport, config: HarmonicConfig, problem: golden.Problem, 
         if items:
             await transport.write_many(items)
         if batch:
+            # The last event is in STATUS and EVENT_CYCLE EVENT_CYCLE_READ cycles after its
+            # write; the position writes after it count towards that.
+            await transport.wait(EVENT_CYCLE_READ - 1 - (len(items) - len(batch)))
             status, ev_cycle = await transport.read_many([REGISTERS["STATUS"],
                                                           REGISTERS["EVENT_CYCLE"]])
             if Status.decode(status).dropped:

@@ -31,7 +31,7 @@ from cocotb.triggers import FallingEdge, Timer
 from cocotb.utils import get_sim_time
 
 from hdl.host import REGISTERS
-from hdl.params import HOST_READ_LATENCY, HarmonicConfig
+from hdl.params import EVENT_CYCLE_READ, HOST_READ_LATENCY, HarmonicConfig
 from sim.hardware.codec import Status
 from sim.hardware.host import HostSession
 from sim.hardware.job import read_decisions, run_record
@@ -130,7 +130,7 @@ async def _run_problem(dut, bus: CocotbBus, host: HostSession, problem: dict) ->
     accepted = []
     for at, kind, x, y in sorted(problem["events"], key=lambda e: e[0]):
         await host.event_at(at, kind, x, y)
-        await bus.wait(2)
+        await bus.wait(EVENT_CYCLE_READ - 1)
         status, ev_cycle = await bus.read_many([REGISTERS["STATUS"], REGISTERS["EVENT_CYCLE"]])
         assert not Status.decode(status).dropped, f"event {kind} at {x},{y} was dropped"
         accepted.append([ev_cycle, kind, x, y])

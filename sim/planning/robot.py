@@ -232,7 +232,7 @@ class _Stop(Exception):
 def stopped_event_cycle(stopped: int, index: int) -> int:
     """``EVENT_CYCLE`` of the ``index``-th event written after the array stopped at counter
     ``stopped`` (none waiting): the counter stands still until the control takes the first
-    event, ``EVENT_LATENCY`` cycles after its ``EVENT_CYCLE`` (its second input stage, then
+    event, ``EVENT_LATENCY`` cycles after its ``EVENT_CYCLE`` (its later input stages, then
     the FIFO); it counts again from that take on."""
     return stopped + max(0, index - EVENT_LATENCY)
 
