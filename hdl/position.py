@@ -12,18 +12,31 @@ column by subtracting the matching multiple, a constant (likewise for rows). No 
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Signal
+from amaranth.hdl import Array as ValueArray
+from amaranth.hdl import Const, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from .params import POSITION_FRACTION, HarmonicConfig
 
-__all__ = ["Position"]
+__all__ = ["Position", "divmod_tables"]
 
 
 def _width(count: int) -> int:
     """Bits of an index ``0 .. count - 1`` (at least 1, so that no port has zero width)."""
     return max(1, (count - 1).bit_length())
+
+
+def divmod_tables(value, divisor: int, count: int):
+    """``value // divisor`` and ``value % divisor`` for ``0 <= value < count``, looked up in two
+    tables of constants: Yosys builds a divider for ``//`` and ``%`` by a constant that is no
+    power of two (carry chains, the critical path of the window at 9.6 ns on the ECP5); a
+    table of ``count`` small constants is a few LUT levels."""
+    count = max(2, count)
+    quotients = ValueArray(Const(v // divisor, range(max(2, -(-count // divisor))))
+                           for v in range(count))
+    rests = ValueArray(Const(v % divisor, range(max(2, divisor))) for v in range(count))
+    return quotients[value], rests[value]
 
 
 class Position(wiring.Component):

@@ -181,18 +181,22 @@ class HarmonicTop(wiring.Component):
         # (no product between the FIFO and the RAMs).
         tops = ValueArray(Const(b * c.words_per_block + c.flag_address, c.address_width)
                           for b in range(max(2, c.n_blocks)))
-        # Cluster index and node bit: products by constants as tables too (Yosys would
-        # otherwise spend a DSP multiplier on each).
-        first_cluster = ValueArray(Const(i * gc, len(ev.cluster)) for i in range(max(2, gr)))
-        first_bit = ValueArray(Const(r * cc, len(ev.bit)) for r in range(max(2, cr)))
+        # Cluster index and node bit as tables of the local row and column, then one add:
+        # Yosys would otherwise spend a DSP multiplier on each product and build a divider
+        # (carry chains, the critical path at 9.6 ns) for each // and % by the cluster shape.
+        cluster_of_row = ValueArray(Const((y // cr) * gc, len(ev.cluster))
+                                    for y in range(max(2, R)))
+        cluster_of_col = ValueArray(Const(x // cc, len(ev.cluster)) for x in range(max(2, C)))
+        bit_of_row = ValueArray(Const((y % cr) * cc, len(ev.bit)) for y in range(max(2, R)))
+        bit_of_col = ValueArray(Const(x % cc, len(ev.bit)) for x in range(max(2, C)))
         m.d.sync += [
             ev_valid.eq(at_valid),
             ev_inside.eq(at_inside),
             ev.kind.eq(at_kind),
             ev.block.eq(at_block),
             ev.top.eq(tops[at_block]),
-            ev.cluster.eq(first_cluster[ly // cr] + lx // cc),
-            ev.bit.eq(first_bit[ly % cr] + lx % cc),
+            ev.cluster.eq(cluster_of_row[ly] + cluster_of_col[lx]),
+            ev.bit.eq(bit_of_row[ly] + bit_of_col[lx]),
         ]
         push = Signal()
         m.d.comb += [

@@ -28,6 +28,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.params import HarmonicConfig
+from hdl.position import divmod_tables
 
 __all__ = ["Window", "WINDOW_LATENCY"]
 
@@ -94,8 +95,9 @@ class Window(wiring.Component):
         band_y = Signal(range(max(2, gr)))
         off_x = Signal(range(max(2, cc)))
         off_y = Signal(range(max(2, cr)))
-        m.d.sync += [band_x.eq(self.x // cc), off_x.eq(self.x % cc),
-                     band_y.eq(self.y // cr), off_y.eq(self.y % cr)]
+        x_band, x_off = divmod_tables(self.x, cc, C)
+        y_band, y_off = divmod_tables(self.y, cr, R)
+        m.d.sync += [band_x.eq(x_band), off_x.eq(x_off), band_y.eq(y_band), off_y.eq(y_off)]
 
         # -- stage 1: column band of every padded row --------------------------------------
         cols = []
