@@ -25,7 +25,7 @@ help:
 	@echo "make bench      speed benchmarks (JSON + table in build/bench)"
 	@echo "make bench-sim  only the simulator speeds (Icarus, Verilator; 12x18, 66x72)"
 	@echo "make report     rerun the paper's experiments (build/report/report.md, ~5 min)"
-	@echo "make board      ULX3S-85F bitstream with the PyPI tools (build/board, about an hour)"
+	@echo "make board      ULX3S-85F bitstream with the PyPI tools (build/board, 24x36, about 35 min)"
 	@echo "make clean      remove build outputs and the virtual environment"
 
 $(STAMP): pyproject.toml

@@ -157,14 +157,15 @@ class BoardSpec:
         return round(self.timeout_ms * 1e3 * self.clock_mhz)
 
 
-#: Boards by ``--board`` name. The ULX3S's LFE5U-85F: the array built and timed here, 2x2
-#: blocks at the paper's pmax, on the 25 MHz oscillator. The part's LUT4s leave room for about
-#: 36x54 (docs/board.md: estimated from two builds, not built yet: ``--array 36x54``).
+#: Boards by ``--board`` name. The ULX3S's LFE5U-85F: the largest array built, routed and
+#: timed here (24x36, 48 clusters: 62.7 MHz against the 25 MHz oscillator, 30 minutes of
+#: build), 2x2 blocks at the paper's pmax. 36x54 fits the part's LUT4s and DP16KDs but
+#: nextpnr does not route it (docs/board.md).
 BOARDS = {
     "ulx3s-85f": BoardSpec(
         name="ulx3s-85f", platform=ULX3S_85F_Platform, part="LFE5U-85F", package="CABGA381",
         oscillator_mhz=25.0, clock_mhz=25.0, baud=1_000_000,
-        config=HarmonicConfig(array=(12, 18), cluster=(3, 6), blocks=(2, 2), pmax=255)),
+        config=HarmonicConfig(array=(24, 36), cluster=(3, 6), blocks=(2, 2), pmax=255)),
 }
 
 
