@@ -35,7 +35,7 @@ from hdl.control import Control
 from hdl.decision import Decision
 from hdl.host import HostBus, HostInterface
 from hdl.params import POSITION_LATENCY, HarmonicConfig
-from hdl.position import Position
+from hdl.position import Position, divmod_tables
 from hdl.window import WINDOW_LATENCY, Window
 
 __all__ = ["HarmonicTop", "WINDOW_LATENCY"]
@@ -186,17 +186,16 @@ class HarmonicTop(wiring.Component):
         # (carry chains, the critical path at 9.6 ns) for each // and % by the cluster shape.
         cluster_of_row = ValueArray(Const((y // cr) * gc, len(ev.cluster))
                                     for y in range(max(2, R)))
-        cluster_of_col = ValueArray(Const(x // cc, len(ev.cluster)) for x in range(max(2, C)))
         bit_of_row = ValueArray(Const((y % cr) * cc, len(ev.bit)) for y in range(max(2, R)))
-        bit_of_col = ValueArray(Const(x % cc, len(ev.bit)) for x in range(max(2, C)))
+        cluster_of_col, bit_of_col = divmod_tables(lx, cc, C)
         m.d.sync += [
             ev_valid.eq(at_valid),
             ev_inside.eq(at_inside),
             ev.kind.eq(at_kind),
             ev.block.eq(at_block),
             ev.top.eq(tops[at_block]),
-            ev.cluster.eq(cluster_of_row[ly] + cluster_of_col[lx]),
-            ev.bit.eq(bit_of_row[ly] + bit_of_col[lx]),
+            ev.cluster.eq(cluster_of_row[ly] + cluster_of_col),
+            ev.bit.eq(bit_of_row[ly] + bit_of_col),
         ]
         push = Signal()
         m.d.comb += [
