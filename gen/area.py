@@ -43,6 +43,7 @@ UNIT_NAMES = {
     "cluster": "cluster glue (RAM ports, flag ORs)",
     "datapath": "datapath glue (Early/Cvg OR trees, host word access)",
     "border": "border nodes",
+    "bus_tree": "control bus tree (a copy per cluster and the border)",
     "control": "control",
     "control.event_engine": "event engine",
     "control.fifo": "event FIFOs",
@@ -76,6 +77,8 @@ def _unit_of(module: str, top: str, cluster_module: str) -> str:
         return "top"
     rest = module[len(top) + 1:] if module.startswith(top + ".") else module
     parts = rest.split(".")
+    if parts[-1].startswith("bus_stage"):   # hdl/bus_tree.py: datapath.bus_stage_i_j, ...
+        return "bus_tree"
     if parts[0] == "control" and len(parts) > 1:
         if _FIFO.match(parts[1]):
             return "control.fifo"

@@ -28,7 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from gen.timing import ToolNotFoundError, find_tool
+from gen.timing import KEEP_REPLICAS, ToolNotFoundError, find_tool
 from gen.verilog import write_unit
 from hdl.params import HarmonicConfig
 from sim.paper import DEVICE, PAPER
@@ -107,7 +107,7 @@ def synth_modules(verilog_path, top: str, *, timeout: float | None = 1800) -> di
         # and use relative names.
         shutil.copyfile(src, Path(work) / "design.v")
         stat = Path(work) / "stat.json"
-        script = (f"read_verilog design.v; synth_xilinx -family xc4v -top {top}; "
+        script = (f"read_verilog design.v; {KEEP_REPLICAS}; synth_xilinx -family xc4v -top {top}; "
                   f"xilinx_srl -fixed -minlen 3; techmap -map +/xilinx/cells_map.v; "
                   f"opt_clean; tee -q -o stat.json stat -json")
         t0 = time.monotonic()

@@ -39,6 +39,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
@@ -70,6 +71,13 @@ DESIGN_SIZES = {
 #: nextpnr routers (``--router``), the default first: router2 copes better with the
 #: congestion of the large arrays.
 ROUTERS = ("router1", "router2")
+
+#: Yosys commands, run after reading a design: ``keep`` on every flip-flop whose output wire
+#: carries :data:`hdl.bus_tree.REPLICA_ATTRS`, so that ``opt_merge`` leaves the control bus's
+#: copies apart (merged, they would be one register driving every cluster again).
+KEEP_REPLICAS = "proc; " + "; ".join(
+    f"setattr -set keep 1 a:{key}={value} %ci1:+$dff[Q] t:$dff %i"
+    for key, value in REPLICA_ATTRS.items())
 
 
 class ToolNotFoundError(RuntimeError):
@@ -263,7 +271,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
             names.append(name)
         netlist = f"{top}_{family}.json"
         script = ("; ".join(f"read_verilog -sv {n}" for n in names)
-                  + f"; {fam['synth']} -top {top} -json {netlist}")
+                  + f"; {KEEP_REPLICAS}; {fam['synth']} -top {top} -json {netlist}")
         synth_s = _run([*yosys, "-q", "-l", f"{top}_{family}_yosys.log", "-p", script],
                        work, work / f"{top}_{family}_yosys.out", "Yosys synthesis", timeout, keep)
 

@@ -20,6 +20,7 @@ from amaranth.hdl import Cat, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from hdl.bus_tree import BusStage, delayed
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
@@ -48,7 +49,8 @@ class ArrayDatapath(wiring.Component):
     Members
     -------
     ctrl : In(ControlBus)
-        Broadcast to every cluster.
+        The control's bus; every cluster takes it through a :class:`~hdl.bus_tree.BusStage`
+        of its own, so the clusters see it ``config.BUS_TREE_STAGES`` cycles later.
     host : In(ArrayHostLink)
         Word access to the RAM of cluster ``host.cluster``; ``host.we`` must only be high
         while the control is stopped (:class:`Array` and the top gate it).
@@ -111,7 +113,12 @@ class ArrayDatapath(wiring.Component):
                 if self.cluster_module is not None:
                     cluster = ClusterInstance(cluster, self.cluster_module)
                 m.submodules[f"cluster_{i}_{j}"] = cluster
-        wiring.connect(m, wiring.flipped(self.ctrl), *(cl.ctrl for cl in flat))
+        # The bus's tree: one copy of its registers per cluster (hdl/bus_tree.py).
+        for i in range(gr):
+            for j in range(gc):
+                m.submodules[f"bus_stage_{i}_{j}"] = stage = BusStage(self.config)
+                wiring.connect(m, wiring.flipped(self.ctrl), stage.i)
+                wiring.connect(m, stage.o, self.clusters[i][j].ctrl)
 
         # Neighbouring clusters see each other's edge nodes; the array's outer edges see the
         # border nodes (0 = obstacle when nothing drives them, as in a one-block array).
@@ -214,7 +221,8 @@ class Array(wiring.Component):
     status : Out(2)
         :data:`hdl.control.STATUS` of the run.
     done : Out(1)
-        The run has ended (complete or incomplete), until the next ``start``.
+        The run has ended (complete or incomplete) and the clusters' last access is done
+        (``BUS_TREE_STAGES`` cycles after the control stopped), until the next ``start``.
     iter_end : Out(1)
         Registered: high in the cycle after each iteration's decision cycle. The RAM still
         holds that iteration's result (the next iteration writes from its cycle 2 on) and
@@ -258,13 +266,16 @@ class Array(wiring.Component):
         m.submodules.control = ctl = self.control
         wiring.connect(m, ctl.bus, dp.ctrl)
         host = self.host
+        # The clusters run BUS_TREE_STAGES cycles behind the control's bus: the RAMs are the
+        # host's (and the run is done) that much after the control stops.
+        drained = delayed(m, ctl.stopped, self.config.BUS_TREE_STAGES, name="drained", init=1)
         m.d.comb += [
             ctl.changed.eq(dp.changed),
             ctl.stuck.eq(dp.stuck),
             ctl.start.eq(self.start),
             self.status.eq(ctl.status),
-            self.done.eq((ctl.status == STATUS["complete"])
-                         | (ctl.status == STATUS["incomplete"])),
+            self.done.eq(((ctl.status == STATUS["complete"])
+                          | (ctl.status == STATUS["incomplete"])) & drained),
             self.stuck_any.eq(dp.stuck),
             self.precision.eq(ctl.precision),
             self.cycles.eq(ctl.cycles),
@@ -272,19 +283,21 @@ class Array(wiring.Component):
             self.sweeps.eq(ctl.sweeps),
         ]
 
-        # The decision cycle is the nodes' latch strobe. Both outputs are registered: the
-        # nodes clear their changed flags at the end of that cycle, and benches wait for
-        # iter_end's rising edge, which must not glitch.
-        with m.If(ctl.bus.node.latch):
+        # The decision cycle is the nodes' latch strobe, as the clusters see it (after the
+        # bus's tree). Both outputs are registered: the nodes clear their changed flags at
+        # the end of that cycle, and benches wait for iter_end's rising edge, which must not
+        # glitch.
+        latch = delayed(m, ctl.bus.node.latch, self.config.BUS_TREE_STAGES, name="latch")
+        with m.If(latch):
             m.d.sync += self.changed.eq(dp.cluster_changed.any())
-        m.d.sync += self.iter_end.eq(ctl.bus.node.latch)
+        m.d.sync += self.iter_end.eq(latch)
 
         # -- host word access, while the control is stopped ----------------------------------
         m.d.comb += [
             dp.host.cluster.eq(host.cluster),
             dp.host.addr.eq(host.addr),
             dp.host.wdata.eq(host.wdata),
-            dp.host.we.eq(host.we & ctl.stopped),
+            dp.host.we.eq(host.we & drained),
             host.rdata.eq(dp.host.rdata),
             host.stuck.eq(dp.host.stuck),
         ]

@@ -24,9 +24,10 @@ engine sets in cycle t reaches the RAM in t + 1 + d (d = ``BUS_LATENCY``) and a 
 comes back in t + 3 + r (r = d + ``HOST_PORT_LATENCY`` - 1). The flag and Sat words are read
 first (set at t = 0, 1), then word w is read (set at 2 + 2w, even) and written (set at
 5 + r + hold + 2w, odd, ``hold`` in 0, 1), so they never meet at the port; ``done`` is high
-when the RAM writes the flag word (w = pmax), in the last cycle. With d = 1 and
-``HOST_PORT_LATENCY`` = 2 (r = 2, hold = 0): 8 + 2 * (pmax + 1) cycles, as with the
-unregistered port (r = 1, hold = 1), 3 + 2 * (pmax + 1) before the bus was registered.
+when the RAM writes the flag word (w = pmax), in the last cycle. With d = 2 (the bus's
+tree, ``hdl/bus_tree.py``) and ``HOST_PORT_LATENCY`` = 2 (r = 3, hold = 1): 11 + 2 * (pmax + 1)
+cycles; 8 + 2 * (pmax + 1) with d = 1 (r = 2, hold = 0), 3 + 2 * (pmax + 1) before the bus was
+registered.
 
 Which events are taken, when, and where the run goes afterwards is the control's rule
 (:class:`hdl.control.Control`); the engine only applies the one event it is given.

@@ -282,10 +282,15 @@ class HarmonicConfig:
     #: would otherwise start the node's longest path). The read counter restarts this many
     #: cycles before a pass's cycle 0, so this costs no cycle (``hdl/counters.py``).
     READ_LATENCY = 2
-    #: Register stages between the control's FSM and the control bus (and the event
-    #: engine's RAM port) that reach every node and RAM: the datapath runs this many cycles
-    #: behind the FSM, and its flags come back as much later.
-    BUS_LATENCY = 1
+    #: Register stages of the control bus's tree (``hdl/bus_tree.py``): every cluster, the
+    #: border nodes and the decision window take the bus through copies of their own, this
+    #: many registers after the control's, so no net runs from one register to every node.
+    BUS_TREE_STAGES = 1
+    #: Register stages between the control's FSM and the nodes and RAMs: the control's own
+    #: register, then the tree's. The datapath runs this many cycles behind the FSM, its flags
+    #: come back as much later, and the event engine's RAM port is staged as much (it meets
+    #: the passes at the same RAMs, in the order the control issues them).
+    BUS_LATENCY = 1 + BUS_TREE_STAGES
 
     @property
     def flag_latency(self) -> int:

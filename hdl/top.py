@@ -31,6 +31,7 @@ from amaranth.lib.wiring import In
 
 from hdl.array import ArrayDatapath
 from hdl.border import Border
+from hdl.bus_tree import BusStage, delayed
 from hdl.control import Control
 from hdl.decision import Decision
 from hdl.host import HostBus, HostInterface
@@ -84,12 +85,18 @@ class HarmonicTop(wiring.Component):
         wiring.connect(m, wiring.flipped(self.bus), host.bus)
 
         # -- control bus, border nodes, Early and Cvg -------------------------------------
-        wiring.connect(m, ctl.bus, dp.ctrl, border.ctrl)
+        # The clusters take the bus through copies of its registers (hdl/bus_tree.py), the
+        # border nodes through one of their own, with the block they run in step.
+        wiring.connect(m, ctl.bus, dp.ctrl)
+        m.submodules.bus_stage_border = border_bus = BusStage(c)
+        wiring.connect(m, ctl.bus, border_bus.i)
+        wiring.connect(m, border_bus.o, border.ctrl)
+        tree = c.BUS_TREE_STAGES
         m.d.comb += [
-            border.block_row.eq(ctl.block_row),
-            border.block_col.eq(ctl.block_col),
-            border.write_en.eq(ctl.border_write),
-            border.clear.eq(ctl.border_clear),
+            border.block_row.eq(delayed(m, ctl.block_row, tree, name="border_block_row")),
+            border.block_col.eq(delayed(m, ctl.block_col, tree, name="border_block_col")),
+            border.write_en.eq(delayed(m, ctl.border_write, tree, name="border_write")),
+            border.clear.eq(delayed(m, ctl.border_clear, tree, name="border_clear")),
             dp.north_in.eq(border.north),
             dp.south_in.eq(border.south),
             dp.west_in.eq(border.west),
@@ -106,12 +113,14 @@ class HarmonicTop(wiring.Component):
         # Who drives the port is a register: the engine's first access reaches the RAM
         # 1 + BUS_LATENCY cycles after its take cycle, so the flag set in the take cycle is
         # early enough, and the event FIFO -> take -> owner path no longer runs into every
-        # cluster's write enable. The host's window closes with it, a cycle after the take
-        # and after a run starts (the datapath runs BUS_LATENCY behind the FSM, so a host
-        # access in that cycle still lands before the first access of the engine or a run).
+        # cluster's write enable. The host's window closes BUS_TREE_STAGES cycles after the
+        # take and after a run starts (the datapath runs BUS_LATENCY behind the FSM, so a host
+        # access in those cycles still lands before the first access of the engine or a
+        # run), and opens as much after the control stops, when the last access of the
+        # clusters (that far behind the control's bus) is done.
         engine_port = Signal()
-        ram_free = Signal()
-        m.d.sync += [engine_port.eq(ctl.ram_active), ram_free.eq(ctl.stopped & ~ctl.ram_active)]
+        m.d.sync += engine_port.eq(ctl.ram_active)
+        ram_free = delayed(m, ctl.stopped & ~ctl.ram_active, c.BUS_TREE_STAGES, name="ram_free")
         with m.If(engine_port):
             m.d.comb += [
                 dp.host.cluster.eq(ctl.ram.cluster),
@@ -225,13 +234,17 @@ class HarmonicTop(wiring.Component):
         # Registered: the block changes at least three cycles (E0 E1 E2) before a pass starts.
         here = Signal()
         m.d.sync += here.eq(rp_inside & (rp_block == ctl.block))
+        # The window runs in step with the nodes: the control's pass strobes and `bit` go
+        # through as many registers as the bus's tree.
+        pass_start = delayed(m, ctl.pass_start, c.BUS_TREE_STAGES, name="window_pass_start")
+        pass_cut = delayed(m, ctl.pass_cut, c.BUS_TREE_STAGES, name="window_pass_cut")
         start = Signal(WINDOW_LATENCY)
-        m.d.sync += start.eq(Cat(ctl.pass_start & here, start[:-1]))
+        m.d.sync += start.eq(Cat(pass_start & here, start[:-1]))
         # A pass cut after a visit's last iteration (its speculative start, hdl/control.py)
         # gives no decision: its cut, delayed like its start, marks the decision in flight,
         # and only unmarked ones are kept for the host.
         cut = Signal(WINDOW_LATENCY)
-        m.d.sync += cut.eq(Cat(ctl.pass_cut, cut[:-1]))
+        m.d.sync += cut.eq(Cat(pass_cut, cut[:-1]))
         spoilt = Signal()
         with m.If(decision.start):
             m.d.sync += spoilt.eq(0)
@@ -252,7 +265,7 @@ class HarmonicTop(wiring.Component):
         m.d.comb += moved.eq(moved_at[-1])
         # Travels with `start`: no position write since the pass began (the decision is fresh).
         clean = Signal(WINDOW_LATENCY)
-        m.d.sync += clean.eq(Mux(moved, 0, Cat(ctl.pass_start & here, clean[:-1])))
+        m.d.sync += clean.eq(Mux(moved, 0, Cat(pass_start & here, clean[:-1])))
         dir_fresh = Signal()
         with m.If(keep):
             m.d.sync += dir_fresh.eq(decision.fresh & ~moved)
@@ -267,7 +280,8 @@ class HarmonicTop(wiring.Component):
         # iteration starts there speculatively); only a pass that goes on is read, so the
         # robot never gets a decision made of the streams that follow the visit.
         in_pass = Signal()
-        m.d.comb += in_pass.eq(ctl.bus.node.bit)
+        m.d.comb += in_pass.eq(delayed(m, ctl.bus.node.bit, c.BUS_TREE_STAGES,
+                                       name="window_bit", replica=True))
         m.d.comb += [
             decision.start.eq(start[-1] & in_pass),
             decision.start_fresh.eq(clean[-1]),

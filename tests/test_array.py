@@ -118,7 +118,7 @@ def rtl_run(config, case, *, max_cycles=2_000_000):
     base = config.block_base(0)
     dut = Array(config)
     flat = [cl for row in dut.datapath.clusters for cl in row]
-    decision = dut.control.bus.node.latch
+    decision = dut.datapath.clusters[0][0].ctrl.node.latch   # as the nodes see it
     rec = {"values": [], "changed": [], "stuck": []}
 
     async def bench(ctx):
@@ -218,7 +218,7 @@ def test_cycles_per_iteration_and_entry():
     config = config_for(p)
     const, sat = const_sat(*make_case("maze"))
     dut = Array(config)
-    decision = dut.control.bus.node.latch
+    decision = dut.datapath.clusters[0][0].ctrl.node.latch   # as the nodes see it
     ends = []
 
     async def bench(ctx):
@@ -241,8 +241,8 @@ def test_cycles_per_iteration_and_entry():
     assert sweep_gaps == {config.block_decide_cycles + config.SWEEP_END_CYCLES
                           + config.BLOCK_ENTER_CYCLES + p + 2}
     # The first decision: after the clear pass, the level cycle, the entry, one iteration;
-    # measured from START, and as the cycle counter reads it; the bus's strobe leaves the
-    # control BUS_LATENCY cycles after its FSM issues it.
+    # measured from START, and as the cycle counter reads it; the strobe reaches the
+    # clusters BUS_LATENCY cycles after the FSM issues it (the control's register, the tree's).
     first = (config.clear_cycles() + config.LEVEL_CYCLES + config.BLOCK_ENTER_CYCLES + p + 2
              + config.BUS_LATENCY)
     assert (ends[0][0], ends[0][2]) == (1 + first, first)

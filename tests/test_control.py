@@ -28,8 +28,9 @@ def run_control(config, *, changes, stuck, events=(), limit=20000):
         ctx.set(dut.start, 0)
         visit, its = 0, 0
         pending = list(events)
-        # The array's OR tree shows the flags of the latch cycle flag_latency cycles later.
-        tree = [0] * config.flag_latency
+        # The clusters latch BUS_TREE_STAGES cycles after the control's bus (the bus tree);
+        # the array's OR tree shows their flags flag_latency cycles later.
+        tree = [0] * (config.BUS_TREE_STAGES + config.flag_latency)
         for _ in range(limit):
             if pending and ctx.get(dut.cycles) >= pending[0][0]:
                 _, kind, block, cluster, bit = pending.pop(0)

@@ -99,6 +99,8 @@ def test_prj_and_xst(project):
     assert "-p xc4vlx160ff1513-12" in xst
     assert "-top harmonic" in xst and "-ifn harmonic.prj" in xst and "run" in xst
     assert not any("use_new_parser" in line for line in xst)
+    # The bus tree's copies must stay copies (hdl/bus_tree.py).
+    assert "-equivalent_register_removal NO" in xst
 
 
 def test_build_script(project):

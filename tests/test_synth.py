@@ -135,10 +135,15 @@ def test_attribution_multiplies_instances():
     # A top with two clusters of two nodes (each node with one full adder), a control with a
     # FIFO, and glue: every cell lands in one unit, times its instances.
     modules = {
-        "top": {"LUT4": 5, "FDRE": 1, "top.control": 1, "top.datapath": 1},
+        "top": {"LUT4": 5, "FDRE": 1, "top.control": 1, "top.datapath": 1,
+                "top.bus_stage_border": 1},
+        "top.bus_stage_border": {"LUT4": 1, "FDRE": 3},
         "top.control": {"LUT3": 7, "top.control.incoming_events": 1},
         "top.control.incoming_events": {"LUT2": 2},
-        "top.datapath": {"LUT4": 3, CLUSTER_MODULE: 2},
+        "top.datapath": {"LUT4": 3, CLUSTER_MODULE: 2, "top.datapath.bus_stage_0_0": 1,
+                         "top.datapath.bus_stage_0_1": 1},
+        "top.datapath.bus_stage_0_0": {"LUT4": 1, "FDRE": 3},
+        "top.datapath.bus_stage_0_1": {"LUT4": 1, "FDRE": 3},
         CLUSTER_MODULE: {"LUT4": 4, "RAMB16": 1, f"{CLUSTER_MODULE}.node_0_0": 1,
                          f"{CLUSTER_MODULE}.node_0_1": 1},
         f"{CLUSTER_MODULE}.node_0_0": {"LUT3": 3, "FDRE": 2,
@@ -149,11 +154,11 @@ def test_attribution_multiplies_instances():
     att = area.attribute(modules, "top")
     lut = {k: synth.count_cells(u["cells"])["lut4"] for k, u in att["units"].items()}
     assert lut == {"top": 5, "control": 7, "control.fifo": 2, "datapath": 3, "cluster": 8,
-                   "node": 2 * (3 + 2 + 5)}
+                   "node": 2 * (3 + 2 + 5), "bus_tree": 3}
     inst = {k: u["instances"] for k, u in att["units"].items()}
     assert inst == {"top": 1, "control": 1, "control.fifo": 1, "datapath": 1, "cluster": 2,
-                    "node": 4}
-    assert sum(lut.values()) == synth.count_cells(att["total"])["lut4"] == 45
+                    "node": 4, "bus_tree": 3}
+    assert sum(lut.values()) == synth.count_cells(att["total"])["lut4"] == 48
 
 
 @pytest.mark.slow
