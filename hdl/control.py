@@ -72,10 +72,11 @@ class Control(wiring.Component):
     Members
     -------
     bus : Out(ControlBus)
-        Base, precision and strobes to the clusters and the border nodes, registered:
-        ``config.BUS_LATENCY`` cycle after the FSM state that issues them (so are
-        ``block_row``, ``block_col``, ``block``, ``border_write``, ``border_clear`` and
-        ``pass_start``).
+        Base, precision and strobes to the clusters and the border nodes, registered: one
+        cycle after the FSM state that issues them (so are ``block_row``, ``block_col``,
+        ``block``, ``border_write``, ``border_clear`` and ``pass_start``). The units take
+        them through the bus tree (``hdl/bus_tree.py``), ``config.BUS_TREE_STAGES`` cycles
+        later: the nodes see them ``config.BUS_LATENCY`` cycles after the FSM.
     block_row, block_col : Out
         Raster position of the block on the bus (for the border nodes).
     block : Out
@@ -166,9 +167,9 @@ class Control(wiring.Component):
         m = Module()
         c = self.config
         # The FSM and the counters drive `pre`; the bus and every output that the datapath
-        # reads in step with it are registered once (BUS_LATENCY): the strobes leave the
-        # control from flip-flops, not from its next-state logic, before they fan out to
-        # every node and RAM.
+        # reads in step with it are registered once: the strobes leave the control from
+        # flip-flops, not from its next-state logic, into the bus tree's copies
+        # (hdl/bus_tree.py; BUS_LATENCY counts both).
         pre = ControlBus(c).create(path=("pre",))
         bus, node = pre, pre.node
         for (_, _, out), (_, _, value) in zip(ControlBus(c).flatten(self.bus),
@@ -217,6 +218,14 @@ class Control(wiring.Component):
         # The decision cycle: cycle `flag_latency` of the pass after an iteration, when the
         # OR tree shows the changed flags the nodes held in its cycle 0.
         decide_k = c.BUS_LATENCY + c.flag_latency
+
+        # The next level's precision and whether there is one, as registers: the sweep end
+        # would otherwise index the level file by a sum in front of `p` (8 LUT levels, the
+        # critical path once the bus had its tree). They follow `level` and the file a cycle
+        # late; the sweep end that reads them comes a block visit after either changes.
+        next_p = Signal(pw)
+        more_levels = Signal()
+        m.d.sync += [next_p.eq(levels[level + 1]), more_levels.eq(level + 1 < n_levels)]
 
         # The pass's precision and last cycle as registers: they change at least two cycles
         # before a pass uses them (a block entry lies between), and comparing `k` with a
@@ -421,8 +430,8 @@ class Control(wiring.Component):
                     with m.Elif(~stuck_now):
                         m.d.sync += status.eq(STATUS["complete"])
                         m.next = "DONE"
-                    with m.Elif(level + 1 < n_levels):
-                        m.d.sync += [level.eq(level + 1), p.eq(levels[level + 1])]
+                    with m.Elif(more_levels):
+                        m.d.sync += [level.eq(level + 1), p.eq(next_p)]
                         m.next = "LEVEL"
                     with m.Elif(tainted):
                         # Values came down from above: restart from zero, first level.
