@@ -61,9 +61,11 @@ FAMILIES = {
 #: benches run; ``large`` is the largest array of 3x6 clusters, 2x2 blocks at pmax 64, whose
 #: RAMs and LUT4 fit the LFE5U-85F (208 DP16KD, 83,640 LUT4): 10x12 = 120 cluster RAMs plus 16
 #: border RAMs, and about 570 LUT4 per cluster on ECP5 leave a fifth of the LUT4 free for
-#: nextpnr to route.
+#: nextpnr to route. ``medium`` is the largest array that the PyPI nextpnr has routed here
+#: (the ULX3S board's default, ``docs/board.md``; 36x54 and 30x36 did not route).
 DESIGN_SIZES = {
     "small": HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=64),
+    "medium": HarmonicConfig(array=(24, 36), blocks=(2, 2), pmax=64),
     "large": HarmonicConfig(array=(30, 72), blocks=(2, 2), pmax=64),
 }
 
