@@ -19,6 +19,7 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import memory, wiring
 from amaranth.lib.wiring import In, Out
 
+from hdl.bus_tree import delayed
 from hdl.links import ControlBus
 from hdl.params import RAM_DEPTH, RAM_WIDTH, HarmonicConfig
 
@@ -114,15 +115,22 @@ class Border(wiring.Component):
             else:
                 exists = self.block_col > 0
             delta = (di * bc + dj) * c.words_per_block
-            waddr = Signal(c.address_width, name=f"{side}_waddr")
-            we = Signal(name=f"{side}_we")
+            waddr_now = Signal(c.address_width, name=f"{side}_waddr_now")
+            we_now = Signal(name=f"{side}_we_now")
             # The clear pass zeroes this block's own slot; otherwise write the neighbour's.
             m.d.comb += [
-                waddr.eq(Mux(self.clear, w_addr,
-                             w_addr + Const(delta % RAM_DEPTH, c.address_width))),
-                we.eq(node.write & (self.clear | self.write_en & exists)),
+                waddr_now.eq(Mux(self.clear, w_addr,
+                                 w_addr + Const(delta % RAM_DEPTH, c.address_width))),
+                we_now.eq(node.write & (self.clear | self.write_en & exists)),
             ]
-            src = getattr(self, source)
+            # Registered like the clusters' writes (WRITE_STAGES), data included, so the edge
+            # nodes' adders end at flip-flops, not at these RAMs.
+            stages = c.WRITE_STAGES
+            waddr = delayed(m, waddr_now, stages, name=f"{side}_waddr")
+            we = delayed(m, we_now, stages, name=f"{side}_we")
+            src_now = getattr(self, source)
+            src = delayed(m, Cat(src_now[i] & ~self.clear for i in range(length)), stages,
+                          name=f"{side}_wdata")
             out_bits = []
             self.memories[side] = []
             for k in range(-(-length // RAM_WIDTH)):
@@ -136,7 +144,7 @@ class Border(wiring.Component):
                     rd.addr.eq(raddr),
                     wr.addr.eq(waddr),
                     wr.en.eq(we),
-                    wr.data.eq(Cat(src[i] & ~self.clear for i in range(lo, hi))),
+                    wr.data.eq(src[lo:hi]),
                 ]
                 # Registered like the clusters' port A (READ_LATENCY), in step with them.
                 q = Signal(hi - lo, name=f"{side}_rdata_{k}", reset_less=True)

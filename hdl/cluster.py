@@ -14,8 +14,10 @@ RAM ports (one RAMB16 on Virtex-4)
   address with the second read is what lets Yosys map the memory to a single true dual-port
   RAMB16 (``TOOLCHAIN.md``); three distinct addresses would need two.
 
-Port B takes the control bus's ``waddr`` while the controller owns it (``write``, ``enter``,
-``load_sat``) and the host's address otherwise; :mod:`hdl.counters` gives the timing.
+Port B takes the controller's write address while its registered write strobe is high
+(``WRITE_STAGES`` after ``write``: the write data, strobe and address are registered), the
+control bus's ``waddr`` in ``enter`` and ``load_sat``, and the host's address otherwise;
+:mod:`hdl.counters` gives the timing.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from amaranth.hdl import Cat, ClockSignal, Elaboratable, Instance, Module, Mux, 
 from amaranth.lib import memory, wiring
 from amaranth.lib.wiring import In, Out
 
+from hdl.bus_tree import delayed
 from hdl.links import ControlBus, EdgeLink, HostWordLink
 from hdl.node import Node
 from hdl.params import HOST_PORT_LATENCY, RAM_DEPTH, RAM_WIDTH, HarmonicConfig
@@ -111,11 +114,19 @@ class Cluster(wiring.Component):
         rb = mem.read_port()
 
         # -- Addresses: the array's one pair of Counters drives them (hdl/counters.py) ------
-        owned = Signal()       # the controller uses port B (pass writes, block entry reads)
+        # The nodes' writes are registered with their strobe and address (WRITE_STAGES): the
+        # path from a neighbour's bit through the adder ends at a flip-flop next to the node,
+        # not at the RAM. The copies of the strobe and address stay copies (hdl/bus_tree.py).
+        stages = config.WRITE_STAGES
+        write_q = delayed(m, node_ctrl.write, stages, name="write", replica=True)
+        waddr_q = delayed(m, ctrl.waddr, stages, name="write_addr", replica=True)
+        node_wdata = Signal(RAM_WIDTH)
+        wdata_q = delayed(m, node_wdata, stages, name="write_data")
+        entry = Signal()       # the controller reads port B (block entry: Sat, flag word)
         waddr = Signal(aw)
         m.d.comb += [
-            owned.eq(node_ctrl.write | ctrl.enter | node_ctrl.load_sat),
-            waddr.eq(Mux(owned, ctrl.waddr, host.addr)),
+            entry.eq(ctrl.enter | node_ctrl.load_sat),
+            waddr.eq(Mux(write_q, waddr_q, Mux(entry, ctrl.waddr, host.addr))),
         ]
         raddr = ctrl.raddr
 
@@ -128,13 +139,12 @@ class Cluster(wiring.Component):
         # the array's read multiplexer; the nodes' block-entry loads take it directly.
         host_rdata = Signal(RAM_WIDTH, reset_less=True)
         m.d[{1: "comb", 2: "sync"}[HOST_PORT_LATENCY]] += host_rdata.eq(rb.data)
-        node_wdata = Signal(RAM_WIDTH)
         m.d.comb += [
             rd.addr.eq(raddr),
             wr.addr.eq(waddr),
             rb.addr.eq(waddr),
-            wr.en.eq(node_ctrl.write | host.we),
-            wr.data.eq(Mux(node_ctrl.write, node_wdata, host.wdata)),
+            wr.en.eq(write_q | host.we),
+            wr.data.eq(Mux(write_q, wdata_q, host.wdata)),
             host.rdata.eq(host_rdata),
         ]
 

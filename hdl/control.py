@@ -59,6 +59,9 @@ def _check_config(config) -> HarmonicConfig:
     if len(config.schedule) > MAX_LEVELS:
         raise ValueError(f"schedule has {len(config.schedule)} levels, more than the "
                          f"{MAX_LEVELS} the control holds")
+    if config.WRITE_STAGES not in (0, 1):
+        # One stage is covered by dropping the cut pass's write in its decision cycle.
+        raise ValueError(f"WRITE_STAGES is {config.WRITE_STAGES}; the control handles 0 or 1")
     return config
 
 
@@ -235,7 +238,9 @@ class Control(wiring.Component):
         # The next pass's first read address leaves READ_LATENCY cycles before its cycle 0
         # (the RAM's address and output registers), in the pass before or at block entry.
         k_restart = Signal.like(k, init=c.pmax + 2 - c.READ_LATENCY)
-        m.d.sync += [pass_p.eq(Mux(clearing, c.pmax, p)), k_last.eq(pass_p + 1),
+        # A clear pass runs WRITE_STAGES cycles past its last write (hdl/params.py).
+        m.d.sync += [pass_p.eq(Mux(clearing, c.pmax, p)),
+                     k_last.eq(pass_p + 1 + Mux(clearing, c.WRITE_STAGES, 0)),
                      k_restart.eq(pass_p + 2 - c.READ_LATENCY)]
 
         m.d.comb += [
@@ -375,7 +380,11 @@ class Control(wiring.Component):
                 m.d.comb += [
                     node.bit.eq((k < p) & ~clearing),
                     node.first.eq(k == 0),
-                    node.write.eq((k >= 2) & ~last),
+                    # Not in a clear pass's extra cycles, nor in the decision cycle of a
+                    # pass that is cut there (a stable block's write, a no-op): its
+                    # registered write would meet the next block's entry read.
+                    node.write.eq((k >= 2) & ~last & ~(clearing & (k >= c.pmax + 2))
+                                  & ~(decide & ~self.changed)),
                     bus.restart.eq(k == k_restart),
                     node.latch.eq((k == 0) & (its != 0) & ~clearing),
                     pass_start.eq((k == 0) & ~clearing),

@@ -14,7 +14,9 @@ out of each of the 264 clusters. Timing, for block base ``B`` and precision ``p`
 reaches the nodes ``READ_LATENCY`` = 2 cycles later (the RAM's address register, then the
 register on its output), so the read counter restarts (``restart``) two cycles before a
 pass's cycle 0: in ``E1`` at block entry, in cycle ``p`` of the pass before. The W counter is
-loaded with bit 0's word (``top - p``) in cycle 0 (``first``) and counted on ``write``.
+loaded with bit 0's word (``top - p``) in cycle 0 (``first``) and counted on ``write``. The
+clusters and the border nodes register ``waddr`` with the write data (``WRITE_STAGES``), so a
+write reaches the RAM a cycle after the table shows it.
 """
 
 from __future__ import annotations

@@ -282,6 +282,15 @@ class HarmonicConfig:
     #: would otherwise start the node's longest path). The read counter restarts this many
     #: cycles before a pass's cycle 0, so this costs no cycle (``hdl/counters.py``).
     READ_LATENCY = 2
+    #: Register stages between the nodes' sum bits and the RAMs' write ports (cluster and
+    #: border): each cluster registers its write data with the write strobe and address, so
+    #: no path runs from a node through the neighbour's adder in the next cluster into that
+    #: cluster's RAM in one cycle. A bit is written a cycle later; the next iteration reads it
+    #: ``p - 3`` cycles after that (``p >= MIN_PRECISION = 4``). The clear pass is one cycle
+    #: longer (its last write would meet the next block's entry read on port B), and the
+    #: control drops the write of a cut pass's decision cycle (a stable block's write, which
+    #: changes nothing) for the same reason, so visits cost nothing. 0 or 1.
+    WRITE_STAGES = 1
     #: Register stages of the control bus's tree (``hdl/bus_tree.py``): every cluster, the
     #: border nodes and the decision window take the bus through copies of their own, this
     #: many registers after the control's, so no net runs from one register to every node.
@@ -324,8 +333,9 @@ class HarmonicConfig:
 
     def clear_cycles(self) -> int:
         """Cycles of the clear pass: every block is entered and all its value words written
-        (free nodes 0, constants Sat); the border slots are zeroed in the same pass."""
-        return self.n_blocks * (self.BLOCK_ENTER_CYCLES + self.pmax + 2)
+        (free nodes 0, constants Sat); the border slots are zeroed in the same pass. The pass
+        runs ``WRITE_STAGES`` cycles past its last write strobe."""
+        return self.n_blocks * (self.BLOCK_ENTER_CYCLES + self.pmax + 2 + self.WRITE_STAGES)
 
     def event_cycles(self) -> int:
         """Cycles to apply one goal/obstacle event: take it, read the node's flag and Sat
