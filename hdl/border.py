@@ -135,7 +135,13 @@ class Border(wiring.Component):
             self.memories[side] = []
             for k in range(-(-length // RAM_WIDTH)):
                 lo, hi = k * RAM_WIDTH, min(length, (k + 1) * RAM_WIDTH)
-                mem = memory.Memory(shape=hi - lo, depth=RAM_DEPTH, init=[])
+                # ``no_rw_check`` as in the cluster: a read never meets a write to its word
+                # (writes go to the neighbour's slot, or 2 words behind in the clear pass;
+                # tests/test_collisions.py). Without it Yosys puts a bypass between this
+                # RAM's output and its register (the critical path once the writes were
+                # registered).
+                mem = memory.Memory(shape=hi - lo, depth=RAM_DEPTH, init=[],
+                                    attrs={"no_rw_check": 1})
                 m.submodules[f"{side}_ram_{k}"] = mem
                 self.memories[side].append(mem)
                 rd = mem.read_port()

@@ -1,7 +1,8 @@
 """The cluster RAM's read data is never used when the read met a write to the same word.
 
 The cluster's RAM carries the Yosys attribute ``no_rw_check``: a read that meets a write to
-the same address in the same cycle may return the old word, the new one or anything. On the
+the same address in the same cycle may return the old word, the new one or anything (so do
+the border nodes' RAMs, which the same runs poison). On the
 ECP5 that lets one DP16KD hold a cluster (without it Yosys keeps Amaranth's "old data on a
 collision" across the two ports by doubling the RAM: two DP16KD a cluster, and the 36 x 54
 board design no longer fits). The attribute is only safe if no read that meets a write is
@@ -17,6 +18,7 @@ import pytest
 from amaranth.hdl import Cat, Module, Signal
 from amaranth.lib import memory
 
+import hdl.border
 import hdl.cluster
 from tests.test_top import NARROW, SMALL, _problem, _same, golden_run, rtl_run
 
@@ -49,7 +51,7 @@ class CollisionPoisonMemory(memory.Memory):
 
 @pytest.fixture
 def poisoned_rams(monkeypatch):
-    """Every cluster RAM elaborated in the test is a :class:`CollisionPoisonMemory`."""
+    """Every cluster and border RAM elaborated in the test is a :class:`CollisionPoisonMemory`."""
     made = []
 
     def factory(*args, **kwargs):
@@ -58,6 +60,8 @@ def poisoned_rams(monkeypatch):
         return mem
 
     monkeypatch.setattr(hdl.cluster, "memory", types.SimpleNamespace(Memory=factory))
+    # The border nodes' RAMs carry the same attribute.
+    monkeypatch.setattr(hdl.border, "memory", types.SimpleNamespace(Memory=factory))
     return made
 
 
