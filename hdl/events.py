@@ -150,7 +150,12 @@ class EventEngine(wiring.Component):
             | (kind == EVENT_CODES["clear_goal"]) & const & sat
             | (kind == EVENT_CODES["clear_obstacle"]) & const & ~sat)
         is_flag = word == c.flag_address
-        upper = word >= (c.pmax - self.precision)   # a bit of the value at precision p
+        # The first word of the value at precision p, as a register: the subtraction in front
+        # of the comparison was the critical path once the array's writes were registered.
+        # `precision` changes only at a level change, cycles before an event is taken.
+        first_value_word = Signal(range(c.pmax + 1))
+        m.d.sync += first_value_word.eq(c.pmax - self.precision)
+        upper = word >= first_value_word        # a bit of the value at precision p
         pattern = Signal()
         with m.Switch(kind):
             with m.Case(EVENT_CODES["set_goal"]):
