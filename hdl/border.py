@@ -136,7 +136,7 @@ class Border(wiring.Component):
             for k in range(-(-length // RAM_WIDTH)):
                 lo, hi = k * RAM_WIDTH, min(length, (k + 1) * RAM_WIDTH)
                 # ``no_rw_check`` as in the cluster: a read never meets a write to its word
-                # (writes go to the neighbour's slot, or 2 words behind in the clear pass;
+                # (writes go to the neighbour's slot, or words behind the reads in the clear pass;
                 # tests/test_collisions.py). Without it Yosys puts a bypass between this
                 # RAM's output and its register (the critical path once the writes were
                 # registered).

@@ -1,4 +1,4 @@
-"""The control bus's register tree (hdl/bus_tree.py): delays, marks, and copies that stay copies."""
+"""The control bus's register tree (hdl/bus_tree.py): delays, marks, copies that stay copies."""
 
 import subprocess
 
