@@ -317,7 +317,7 @@ class Control(wiring.Component):
 
         def take(source):
             """This cycle is the take cycle of the event at the head of ``source``."""
-            return [source.r_en.eq(1), engine.take.eq(1), engine.event.eq(source.r_data)]
+            return [source.r_en.eq(1), engine.take.eq(1)]
 
         def taken():
             """Registers of the take cycle: count the event; the sweep has changed."""
@@ -517,4 +517,12 @@ class Control(wiring.Component):
                 with m.If(status == STATUS["idle"]):
                     m.next = "IDLE"
         m.d.comb += self.stopped.eq(fsm.ongoing("IDLE") | fsm.ongoing("DONE"))
+        # The engine's event: the head of the FIFO its state takes from, by the state alone
+        # (the engine samples it in every idle cycle; the take only starts it).
+        with m.If(fsm.ongoing("HELD_RAISE")):
+            m.d.comb += engine.event.eq(held_raise.r_data)
+        with m.Elif(fsm.ongoing("HELD_LOWER")):
+            m.d.comb += engine.event.eq(held_lower.r_data)
+        with m.Else():
+            m.d.comb += engine.event.eq(incoming.r_data)
         return m

@@ -86,7 +86,8 @@ class EventEngine(wiring.Component):
     Members
     -------
     event : In(EventLayout)
-        The event to apply, sampled in the cycle ``take`` is high.
+        The event to apply, sampled in the cycle ``take`` is high (and in every other cycle
+        while not ``busy``; only the take's sample is used).
     take : In(1)
         Start applying ``event``; this cycle is the event's first (only while not ``busy``).
     precision : In(precision_width)
@@ -192,8 +193,12 @@ class EventEngine(wiring.Component):
         wnext = Signal(c.address_width)          # next word to write
         m.d.sync += we.eq(0)
         with m.If(~busy):
+            # The event and its first address load in every idle cycle, not only at a take:
+            # the take (the control's state and the event FIFO's head) then enables two
+            # registers, not every bit of `ev` and `addr` (a critical path at 8.5 ns).
+            m.d.sync += [ev.eq(self.event), addr.eq(self.event.top)]
             with m.If(self.take):
-                m.d.sync += [busy.eq(1), t.eq(1), ev.eq(self.event), addr.eq(self.event.top)]
+                m.d.sync += [busy.eq(1), t.eq(1)]
         with m.Else():
             m.d.sync += t.eq(t + 1)
             with m.If(t == 1):                   # the Sat word next

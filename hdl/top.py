@@ -120,7 +120,12 @@ class HarmonicTop(wiring.Component):
         # clusters (that far behind the control's bus) is done.
         engine_port = Signal()
         m.d.sync += engine_port.eq(ctl.ram_active)
-        ram_free = delayed(m, ctl.stopped & ~ctl.ram_active, c.BUS_TREE_STAGES, name="ram_free")
+        # Both terms delayed apart (not their AND): the FSM state and the take stay one
+        # register away from the host's write gate (a critical path at 9.1 ns).
+        ram_free = Signal()
+        m.d.comb += ram_free.eq(
+            delayed(m, ctl.stopped, c.BUS_TREE_STAGES, name="ram_free_stopped")
+            & ~delayed(m, ctl.ram_active, c.BUS_TREE_STAGES, name="ram_free_active"))
         with m.If(engine_port):
             m.d.comb += [
                 dp.host.cluster.eq(ctl.ram.cluster),
@@ -217,8 +222,8 @@ class HarmonicTop(wiring.Component):
         ]
 
         # -- robot position, window and decision ---------------------------------------------
-        # The position module's outputs are registered: the window selects and the control
-        # take them from registers (the host reads the module itself).
+        # The position module's outputs are registered: the window selects, the control and
+        # the host's POSITION register take them from registers.
         m.d.comb += [robot_pos.x.eq(host.robot_x), robot_pos.y.eq(host.robot_y)]
         rp_block, rp_x, rp_y, rp_inside = (Signal.like(getattr(robot_pos, f), name=f"robot_{f}")
                                            for f in ("block", "local_x", "local_y", "inside"))
@@ -295,9 +300,9 @@ class HarmonicTop(wiring.Component):
             host.dir_dx.eq(dir_dx),
             host.dir_dy.eq(dir_dy),
             host.decisions.eq(decisions),
-            host.pos_block.eq(robot_pos.block),
-            host.pos_x.eq(robot_pos.local_x),
-            host.pos_y.eq(robot_pos.local_y),
-            host.pos_inside.eq(robot_pos.inside),
+            host.pos_block.eq(rp_block),
+            host.pos_x.eq(rp_x),
+            host.pos_y.eq(rp_y),
+            host.pos_inside.eq(rp_inside),
         ]
         return m
