@@ -39,6 +39,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from gen.bram_outreg import absorb_output_registers
 from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
@@ -198,7 +199,8 @@ def critical_path(report: dict) -> dict | None:
 def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 3),
                   freq_mhz: float = CLOCK_MHZ, device: str | None = None,
                   package: str | None = None, work_dir=None, jobs: int | None = None,
-                  timeout: float | None = None, router: str = ROUTERS[0]) -> dict:
+                  timeout: float | None = None, router: str = ROUTERS[0],
+                  ram_output_registers: bool = True) -> dict:
     """Synthesise ``verilog_path`` and place and route it once per seed; report fmax.
 
     Parameters
@@ -224,6 +226,10 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         Seconds allowed for each tool run.
     router : ``"router1"`` or ``"router2"``
         nextpnr's router (``--router``); router2 copes better with a congested large design.
+    ram_output_registers : bool
+        ECP5: pack the registers behind block RAM outputs into the DP16KD's output register
+        (:func:`gen.bram_outreg.absorb_output_registers`, what the vendor tools do); False
+        times the RAMs as Yosys maps them (``REGMODE NOREG``).
 
     Returns
     -------
@@ -232,7 +238,8 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ``synth_seconds``, ``runs`` (per seed: ``seed``, ``fmax_mhz`` = slowest clock,
         ``clocks`` {name: MHz}, ``seconds``, ``critical_path`` of :func:`critical_path`),
         ``fmax_min``, ``fmax_max``, ``fmax_median``
-        (MHz) and ``utilization`` (nextpnr's cell counts of the first run).
+        (MHz), ``utilization`` (nextpnr's cell counts of the first run) and
+        ``ram_output_registers`` (the counts of the packing, ``None`` when not done).
 
     Raises
     ------
@@ -276,6 +283,11 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
                   + f"; {KEEP_REPLICAS}; {fam['synth']} -top {top} -json {netlist}")
         synth_s = _run([*yosys, "-q", "-l", f"{top}_{family}_yosys.log", "-p", script],
                        work, work / f"{top}_{family}_yosys.out", "Yosys synthesis", timeout, keep)
+        packed = None
+        if ram_output_registers and family == "ecp5":
+            data = json.loads((work / netlist).read_text())
+            packed = absorb_output_registers(data)
+            (work / netlist).write_text(json.dumps(data))
 
         def pnr(seed):
             report = work / f"{top}_{family}_seed{seed}.json"
@@ -316,6 +328,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         "fmax_max": max(fmax),
         "fmax_median": statistics.median(fmax),
         "utilization": utilization,
+        "ram_output_registers": packed,
     }
 
 
@@ -343,13 +356,18 @@ def format_table(result: dict) -> str:
     if result["utilization"]:
         lines.append("cells: " + ", ".join(f"{bel} {v['used']}/{v['available']}"
                                            for bel, v in result["utilization"].items()))
+    packed = result.get("ram_output_registers")
+    if packed:
+        lines.append(f"RAM output registers: {packed['ports']} RAM port(s) OUTREG, "
+                     f"{packed['registers']} flip-flops packed, {packed['ports_left']} port(s) "
+                     f"left NOREG (their output feeds more than one register)")
     lines.append("(open-tool stand-in for the Virtex-4 timing of ISE, not Virtex-4 figures)")
     return "\n".join(lines)
 
 
 def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MHZ,
                   timeout: float | None = None, progress=None,
-                  router: str = ROUTERS[0]) -> dict:
+                  router: str = ROUTERS[0], ram_output_registers: bool = True) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
     Seeds run one after the other (``jobs=1``): a whole-design run takes minutes and the
@@ -375,7 +393,8 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
         if progress is not None:
             progress(f"{name}: {config.describe()}: synthesis and {len(seeds)} seed(s)")
         result = estimate_fmax(src, "top", family="ecp5", seeds=seeds, freq_mhz=freq_mhz,
-                               work_dir=work, jobs=1, timeout=timeout, router=router)
+                               work_dir=work, jobs=1, timeout=timeout, router=router,
+                               ram_output_registers=ram_output_registers)
         results[name] = {"config": config.as_dict(), **result}
         if progress is not None:
             progress(format_table(result))
@@ -407,7 +426,8 @@ def _design_main(args) -> int:
     sizes = [s.strip() for s in args.design.split(",") if s.strip()]
     results = design_timing(sizes, args.out, seeds=seeds, freq_mhz=args.freq,
                             progress=lambda text: print(text, flush=True),
-                            router=args.router)
+                            router=args.router,
+                            ram_output_registers=not args.no_ram_output_registers)
     out = Path(args.out)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "timing.md").write_text(design_table(results))
@@ -433,6 +453,9 @@ def main(argv=None) -> int:
     parser.add_argument("--device", help="nextpnr device option, e.g. 85k, 25k, hx8k, up5k")
     parser.add_argument("--package", help="package, e.g. CABGA756, ct256")
     parser.add_argument("--work-dir", help="keep netlists, reports and logs here")
+    parser.add_argument("--no-ram-output-registers", action="store_true",
+                        help="ECP5: time the block RAMs as Yosys maps them (REGMODE NOREG), "
+                             "without packing the registers behind them into the RAMs")
     parser.add_argument("--json", help="also write the result as JSON to this file")
     args = parser.parse_args(argv)
     try:
@@ -447,7 +470,8 @@ def main(argv=None) -> int:
             raise ValueError("give Verilog file(s) and --top, or --design SIZES --out DIR")
         result = estimate_fmax(args.verilog, args.top, family=args.family, seeds=seeds,
                                freq_mhz=args.freq, device=args.device, package=args.package,
-                               work_dir=args.work_dir, router=args.router)
+                               work_dir=args.work_dir, router=args.router,
+                               ram_output_registers=not args.no_ram_output_registers)
     except (ValueError, ToolNotFoundError, TimingError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

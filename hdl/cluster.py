@@ -16,7 +16,9 @@ RAM ports (one RAMB16 on Virtex-4)
 
 Port B takes the controller's write address while its registered write strobe is high
 (``WRITE_STAGES`` after ``write``: the write data, strobe and address are registered), the
-control bus's ``waddr`` in ``enter`` and ``load_sat``, and the host's address otherwise;
+control bus's ``waddr`` in ``enter`` and the cycle after (E0, E1: the Sat and flag words, which
+the nodes load from the port's output register two cycles later), and the host's address
+otherwise;
 :mod:`hdl.counters` gives the timing.
 """
 
@@ -122,10 +124,13 @@ class Cluster(wiring.Component):
         waddr_q = delayed(m, ctrl.waddr, stages, name="write_addr", replica=True)
         node_wdata = Signal(RAM_WIDTH)
         wdata_q = delayed(m, node_wdata, stages, name="write_data")
-        entry = Signal()       # the controller reads port B (block entry: Sat, flag word)
+        # The controller reads port B at block entry: the Sat word in E0 (`enter`), the flag
+        # word in E1; the nodes load them from the port's output register (`host_rdata`).
+        entry = Signal()
+        entered = delayed(m, ctrl.enter, 1, name="entered", replica=True)
         waddr = Signal(aw)
         m.d.comb += [
-            entry.eq(ctrl.enter | node_ctrl.load_sat),
+            entry.eq(ctrl.enter | entered),
             waddr.eq(Mux(write_q, waddr_q, Mux(entry, ctrl.waddr, host.addr))),
         ]
         raddr = ctrl.raddr
@@ -135,8 +140,9 @@ class Cluster(wiring.Component):
         # adder -> changed path (nextpnr-ecp5). The read counter runs a cycle earlier.
         rdata = Signal(RAM_WIDTH, reset_less=True)
         m.d[{1: "comb", 2: "sync"}[config.READ_LATENCY]] += rdata.eq(rd.data)
-        # Port B's word to the host port is registered too (HOST_PORT_LATENCY = 2), before
-        # the array's read multiplexer; the nodes' block-entry loads take it directly.
+        # Port B's word is registered too (HOST_PORT_LATENCY = 2), for the host port (before
+        # the array's read multiplexer) and for the nodes' block-entry loads alike: the RAM's
+        # outputs each drive one register, which a vendor tool packs into the RAM.
         host_rdata = Signal(RAM_WIDTH, reset_less=True)
         m.d[{1: "comb", 2: "sync"}[HOST_PORT_LATENCY]] += host_rdata.eq(rb.data)
         m.d.comb += [
@@ -161,7 +167,7 @@ class Cluster(wiring.Component):
                 wiring.connect(m, wiring.flipped(node_ctrl), node.ctrl)
                 m.d.comb += [
                     node.ram.rdata.eq(rdata[i]),
-                    node.ram.ldata.eq(rb.data[i]),
+                    node.ram.ldata.eq(host_rdata[i]),
                     node_wdata[i].eq(node.ram.wdata),
                     node.north.bit.eq(out_bit(r - 1, c) if r > 0 else self.north.rx[c]),
                     node.south.bit.eq(out_bit(r + 1, c) if r + 1 < rows else self.south.rx[c]),

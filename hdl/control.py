@@ -6,7 +6,7 @@ order, spending exactly the cycles that ``hdl/params.py`` names (``docs/architec
 Sequence of a run (the FSM's states)::
 
     START      not counted: counters to 0, first level, clear pass from block 0
-    E0 E1 E2   block entry: Sat word, flag word, first read address (BLOCK_ENTER_CYCLES)
+    E0 .. E3   block entry: Sat word, flag word, first read address (BLOCK_ENTER_CYCLES)
     PASS       p + 2 cycles: the clear pass of a block (Sat/0 to every value word) or an
                iteration; cycle ``flag_latency`` of the next iteration decides (early stop:
                no node changed, or I iterations done), when the nodes' changed flags of
@@ -39,7 +39,7 @@ from amaranth.lib.wiring import In, Out
 from hdl.counters import attach_counters
 from hdl.events import EventEngine, EventLayout
 from hdl.links import ArrayHostLink, ControlBus
-from hdl.params import HarmonicConfig
+from hdl.params import HOST_PORT_LATENCY, HarmonicConfig
 
 __all__ = ["Control", "MAX_LEVELS", "COUNTER_WIDTHS", "STATUS"]
 
@@ -323,6 +323,15 @@ class Control(wiring.Component):
             """Registers of the take cycle: count the event; the sweep has changed."""
             return [events.eq(events + 1), sweep_changed.eq(1)]
 
+        def entry_strobes(i):
+            """Strobes of block entry cycle E<i> (i >= 1; E0 is ``enter``, the Sat word's
+            address): the words of port B reach the nodes HOST_PORT_LATENCY cycles after
+            their address (the Sat word's, then the flag word's), and the read counter
+            restarts READ_LATENCY cycles before the pass's cycle 0."""
+            return [node.load_sat.eq(i == HOST_PORT_LATENCY),
+                    node.load_flag.eq(i == HOST_PORT_LATENCY + 1),
+                    bus.restart.eq(i == c.BLOCK_ENTER_CYCLES - c.READ_LATENCY)]
+
         with m.FSM(name="control") as fsm:
             # -- start: counters to zero, clear pass --------------------------------------
             with m.State("IDLE"):
@@ -361,14 +370,10 @@ class Control(wiring.Component):
                 m.d.comb += [counting.eq(1), bus.enter.eq(1)]
                 m.d.sync += [its.eq(0), k.eq(0)]
                 m.next = "E1"
-            with m.State("E1"):
-                m.d.comb += [counting.eq(1), node.load_sat.eq(1),
-                             bus.restart.eq(c.READ_LATENCY == 2)]
-                m.next = "E2"
-            with m.State("E2"):
-                m.d.comb += [counting.eq(1), node.load_flag.eq(1),
-                             bus.restart.eq(c.READ_LATENCY == 1)]
-                m.next = "PASS"
+            for i in range(1, c.BLOCK_ENTER_CYCLES):
+                with m.State(f"E{i}"):
+                    m.d.comb += [counting.eq(1)] + entry_strobes(i)
+                    m.next = f"E{i + 1}" if i + 1 < c.BLOCK_ENTER_CYCLES else "PASS"
 
             # -- a pass: p + 2 cycles; the cycle after an iteration decides ----------------
             with m.State("PASS"):
@@ -498,12 +503,10 @@ class Control(wiring.Component):
             with m.State("READ_E0"):
                 m.d.comb += bus.enter.eq(1)
                 m.next = "READ_E1"
-            with m.State("READ_E1"):
-                m.d.comb += [node.load_sat.eq(1), bus.restart.eq(c.READ_LATENCY == 2)]
-                m.next = "READ_E2"
-            with m.State("READ_E2"):
-                m.d.comb += [node.load_flag.eq(1), bus.restart.eq(c.READ_LATENCY == 1)]
-                m.next = "READ_PASS"
+            for i in range(1, c.BLOCK_ENTER_CYCLES):
+                with m.State(f"READ_E{i}"):
+                    m.d.comb += entry_strobes(i)
+                    m.next = f"READ_E{i + 1}" if i + 1 < c.BLOCK_ENTER_CYCLES else "READ_PASS"
             with m.State("READ_PASS"):
                 m.d.comb += [node.bit.eq(k < p), node.first.eq(k == 0),
                              pass_start.eq(k == 0)]

@@ -16,7 +16,7 @@ signature           driver                               receiver (``In(...)``)
 ==================  ===================================  =====================================
 
 Timing of the phase strobes, for one iteration at precision ``p`` (cycles ``k = 0 .. p+1``)
-and one block entry (cycles ``E0 E1 E2``), is in ``docs/architecture.md`` and in
+and one block entry (cycles ``E0 .. E3``), is in ``docs/architecture.md`` and in
 :class:`ControlBus`.
 """
 
@@ -96,9 +96,9 @@ class NodeControl(wiring.Signature):
         The cycle after an iteration's last cycle: the node latches its stuck flag (its
         changed flag is valid in this cycle).
     load_sat : Out(1)
-        Entry cycle ``E1``: ``ldata`` is the Sat word; the node loads its Sat register.
+        Entry cycle ``E2``: ``ldata`` is the Sat word; the node loads its Sat register.
     load_flag : Out(1)
-        Entry cycle ``E2``: ``ldata`` is the flag word; the node loads its constant flag.
+        Entry cycle ``E3``: ``ldata`` is the flag word; the node loads its constant flag.
     """
 
     def __init__(self):
@@ -130,14 +130,14 @@ class ControlBus(wiring.Signature):
         Entry cycle ``E0``: the W port reads the Sat word ``base + pmax - 1``.
     restart : Out(1)
         The read address goes to bit 0 (``base + pmax - p``) instead of counting up,
-        ``READ_LATENCY`` = 2 cycles before a pass's cycle 0: in ``E1`` and in cycle ``p`` of
+        ``READ_LATENCY`` = 2 cycles before a pass's cycle 0: in ``E2`` and in cycle ``p`` of
         every iteration.
     raddr : Out(address_width)
         Port A (read) address of every RAM: the R counter (:class:`hdl.counters.Counters`,
         one for the whole array).
     waddr : Out(address_width)
-        Port B address while the controller owns it (``node.write``, ``enter``,
-        ``node.load_sat``): the W counter, the Sat word, the flag word.
+        Port B address while the controller owns it (``node.write``, ``enter`` and the
+        cycle after): the W counter, the Sat word, the flag word.
     node : Out(NodeControl)
         The strobes every node receives.
     """

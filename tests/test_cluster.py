@@ -63,9 +63,12 @@ def cluster_run(config, base, p, values, const, north_row, iterations):
         ctx.set(dut.ctrl.base, base)
         ctx.set(dut.ctrl.precision, p)
         nc = dut.ctrl.node
+        # Block entry (hdl/control.py): E0 the Sat word's address, E1 the flag word's, both
+        # loaded HOST_PORT_LATENCY cycles later.
         ctx.set(dut.ctrl.enter, 1)
         await ctx.tick()
         ctx.set(dut.ctrl.enter, 0)
+        await ctx.tick()
         ctx.set(nc.load_sat, 1)
         ctx.set(dut.ctrl.restart, 1)             # READ_LATENCY = 2 cycles before cycle 0
         await ctx.tick()
