@@ -152,10 +152,13 @@ class Border(wiring.Component):
                     wr.en.eq(we),
                     wr.data.eq(src[lo:hi]),
                 ]
-                # Registered like the clusters' port A (READ_LATENCY), in step with them.
+                # Registered like the clusters' port A, in step with them.
                 q = Signal(hi - lo, name=f"{side}_rdata_{k}", reset_less=True)
-                m.d[{1: "comb", 2: "sync"}[c.READ_LATENCY]] += q.eq(rd.data)
+                m.d.sync += q.eq(rd.data)
                 out_bits.append(q)
-            # Gate to 0 outside a word, as the nodes do, so the edge nodes' carries flush.
-            m.d.comb += getattr(self, side).eq(Cat(*out_bits) & node.bit.replicate(length))
+            # Gated to 0 outside a word, as the nodes do, so the edge nodes' carries flush,
+            # and registered like the nodes' send registers (READ_LATENCY = 3).
+            send = Signal(length, name=f"{side}_send")
+            m.d.sync += send.eq(Cat(*out_bits) & node.bit.replicate(length))
+            m.d.comb += getattr(self, side).eq(send)
         return m

@@ -135,11 +135,11 @@ class Cluster(wiring.Component):
         ]
         raddr = ctrl.raddr
 
-        # Port A's output goes through a register before the nodes (READ_LATENCY = 2): the
-        # RAM's clock-to-out would otherwise be the first 5.8 ns of the node -> neighbour's
-        # adder -> changed path (nextpnr-ecp5). The read counter runs a cycle earlier.
+        # Port A's output goes through a register before the nodes (then the nodes' send
+        # registers: READ_LATENCY = 3): the RAM's clock-to-out would otherwise be the first
+        # 5.8 ns of a node's path (nextpnr-ecp5). The read counter runs as much earlier.
         rdata = Signal(RAM_WIDTH, reset_less=True)
-        m.d[{1: "comb", 2: "sync"}[config.READ_LATENCY]] += rdata.eq(rd.data)
+        m.d.sync += rdata.eq(rd.data)
         # Port B's word is registered too (HOST_PORT_LATENCY = 2), for the host port (before
         # the array's read multiplexer) and for the nodes' block-entry loads alike: the RAM's
         # outputs each drive one register, which a vendor tool packs into the RAM.

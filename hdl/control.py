@@ -323,14 +323,17 @@ class Control(wiring.Component):
             """Registers of the take cycle: count the event; the sweep has changed."""
             return [events.eq(events + 1), sweep_changed.eq(1)]
 
-        def entry_strobes(i):
+        def entry_strobes(i, send):
             """Strobes of block entry cycle E<i> (i >= 1; E0 is ``enter``, the Sat word's
             address): the words of port B reach the nodes HOST_PORT_LATENCY cycles after
             their address (the Sat word's, then the flag word's), and the read counter
             restarts READ_LATENCY cycles before the pass's cycle 0."""
+            last = i == c.BLOCK_ENTER_CYCLES - 1
             return [node.load_sat.eq(i == HOST_PORT_LATENCY),
                     node.load_flag.eq(i == HOST_PORT_LATENCY + 1),
-                    bus.restart.eq(i == c.BLOCK_ENTER_CYCLES - c.READ_LATENCY)]
+                    bus.restart.eq(i == c.BLOCK_ENTER_CYCLES - c.READ_LATENCY),
+                    # bit 0 of the pass, a cycle ahead (the nodes' send register)
+                    node.bit.eq(send & last)]
 
         with m.FSM(name="control") as fsm:
             # -- start: counters to zero, clear pass --------------------------------------
@@ -372,7 +375,7 @@ class Control(wiring.Component):
                 m.next = "E1"
             for i in range(1, c.BLOCK_ENTER_CYCLES):
                 with m.State(f"E{i}"):
-                    m.d.comb += [counting.eq(1)] + entry_strobes(i)
+                    m.d.comb += [counting.eq(1)] + entry_strobes(i, ~clearing)
                     m.next = f"E{i + 1}" if i + 1 < c.BLOCK_ENTER_CYCLES else "PASS"
 
             # -- a pass: p + 2 cycles; the cycle after an iteration decides ----------------
@@ -383,7 +386,9 @@ class Control(wiring.Component):
                 # not write (a stable block may write, it writes back what it holds).
                 last = (its == c.iters) & ~clearing
                 m.d.comb += [
-                    node.bit.eq((k < p) & ~clearing),
+                    # The nodes send bit k + 1 next cycle (their send register); after
+                    # the pass's last cycle comes the next iteration's bit 0.
+                    node.bit.eq(((k + 1 < p) | (k == k_last)) & ~clearing),
                     node.first.eq(k == 0),
                     # Not in a clear pass's extra cycles, nor in the decision cycle of a
                     # pass that is cut there (a stable block's write, a no-op): its
@@ -505,10 +510,10 @@ class Control(wiring.Component):
                 m.next = "READ_E1"
             for i in range(1, c.BLOCK_ENTER_CYCLES):
                 with m.State(f"READ_E{i}"):
-                    m.d.comb += entry_strobes(i)
+                    m.d.comb += entry_strobes(i, 1)
                     m.next = f"READ_E{i + 1}" if i + 1 < c.BLOCK_ENTER_CYCLES else "READ_PASS"
             with m.State("READ_PASS"):
-                m.d.comb += [node.bit.eq(k < p), node.first.eq(k == 0),
+                m.d.comb += [node.bit.eq(k + 1 < p), node.first.eq(k == 0),
                              pass_start.eq(k == 0)]
                 with m.If(k == k_last):
                     m.d.sync += [k.eq(0), reading.eq(0)]

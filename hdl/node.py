@@ -5,7 +5,10 @@ of the cluster RAM (``docs/architecture.md``, memory layout); per iteration of `
 cycles the node
 
 - sends its own bit ``h_k`` (RAM bit, or Sat for a constant node) to its four neighbours,
-  gated to 0 outside ``k < p`` (``ctrl.bit``) so that the neighbours' carries flush;
+  gated to 0 outside ``k < p`` so that the neighbours' carries flush. ``h`` is a register
+  (the node's send register, the last of ``READ_LATENCY`` stages): the RAM bit and the
+  strobe ``ctrl.bit`` come a cycle before, so every path into a neighbour's adder starts at
+  a flip-flop, not at the RAM through a LUT;
 - **Update**: adds the four neighbour bits with :func:`hdl.serial.serial_add4`; sum bit
   ``s_k`` is written at bit ``k - 2`` (the cluster's write address runs two words behind the
   read address), which divides by 4;
@@ -37,7 +40,7 @@ Area (Yosys ``synth_xilinx -family xc4v``, inside a cluster; ``make synth``): 11
 """
 
 
-from amaranth.hdl import Module, Signal
+from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -104,12 +107,15 @@ class Node(wiring.Component):
         with m.If(ctrl.load_sat):
             m.d.sync += sat.eq(self.ram.ldata)
 
-        # Own bit h_k: Sat for a constant node, else the RAM bit; 0 outside the word.
+        # Own bit h_k: Sat for a constant node, else the RAM bit; 0 outside the word. A
+        # register: `ctrl.bit` and the RAM bit come a cycle ahead. The bit of cycle 0 is
+        # formed in the entry cycle that loads the flag (E3), so the flag is taken from
+        # `ldata` there.
+        const_now = Signal()
+        m.d.comb += const_now.eq(Mux(ctrl.load_flag, self.ram.ldata, const))
         h = Signal()
-        m.d.comb += [
-            h.eq(ctrl.bit & (const | self.ram.rdata) & (~const | sat)),
-            self.out.bit.eq(h),
-        ]
+        m.d.sync += h.eq(ctrl.bit & (const_now | self.ram.rdata) & (~const_now | sat))
+        m.d.comb += self.out.bit.eq(h)
 
         # -- Update: serial sum of the four neighbours, written 2 bits lower ---------------
         n, e, s_, w = self.north.bit, self.east.bit, self.south.bit, self.west.bit

@@ -43,7 +43,7 @@ RAM_DEPTH = 1024
 RAM_WIDTH = 18
 #: Smallest precision the bit-serial pipeline handles (the next iteration reads bit 0 while
 #: the last bits of the current one are still being written).
-MIN_PRECISION = 4
+MIN_PRECISION = 5
 #: Number of levels T of the default arithmetic precision schedule (paper, 3.2.3).
 DEFAULT_LEVELS = 8
 #: Bits the decision module keeps of each neighbour difference after normalisation.
@@ -280,16 +280,19 @@ class HarmonicConfig:
     #: RAM's output into the nodes, and the register can be the RAM's own output register);
     #: the first read address leaves meanwhile (READ_LATENCY before the pass).
     BLOCK_ENTER_CYCLES = 2 + HOST_PORT_LATENCY
-    #: Cycles from a read address on the control bus to the nodes seeing that word's bits:
-    #: the RAM's registered address, then a register on its output (the RAM's clock-to-out
-    #: would otherwise start the node's longest path). The read counter restarts this many
-    #: cycles before a pass's cycle 0, so this costs no cycle (``hdl/counters.py``).
-    READ_LATENCY = 2
+    #: Cycles from a read address on the control bus to the nodes sending that word's bits:
+    #: the RAM's registered address, a register on its output (the RAM's clock-to-out would
+    #: otherwise start the node's longest path; a vendor tool packs it into the RAM), then
+    #: the node's send register (``hdl/node.py``: the path into the neighbours' adders starts
+    #: at a flip-flop). The read counter restarts this many cycles before a pass's cycle 0
+    #: and the ``bit`` strobe leads by a cycle, so this costs no cycle (``hdl/counters.py``);
+    #: the next iteration reads a bit ``p - 4`` cycles after its write (``MIN_PRECISION``).
+    READ_LATENCY = 3
     #: Register stages between the nodes' sum bits and the RAMs' write ports (cluster and
     #: border): each cluster registers its write data with the write strobe and address, so
     #: no path runs from a node through the neighbour's adder in the next cluster into that
     #: cluster's RAM in one cycle. A bit is written a cycle later; the next iteration reads it
-    #: ``p - 3`` cycles after that (``p >= MIN_PRECISION = 4``). The clear pass is one cycle
+    #: ``p - 4`` cycles after that (``p >= MIN_PRECISION = 5``, with ``READ_LATENCY``). The clear pass is one cycle
     #: longer (its last write would meet the next block's entry read on port B), and the
     #: control drops the write of a cut pass's decision cycle (a stable block's write, which
     #: changes nothing) for the same reason, so visits cost nothing. 0 or 1.

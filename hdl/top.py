@@ -285,7 +285,8 @@ class HarmonicTop(wiring.Component):
         # iteration starts there speculatively); only a pass that goes on is read, so the
         # robot never gets a decision made of the streams that follow the visit.
         in_pass = Signal()
-        m.d.comb += in_pass.eq(delayed(m, ctl.bus.node.bit, c.BUS_TREE_STAGES,
+        # (The nodes send a bit a cycle after its strobe: their send register.)
+        m.d.comb += in_pass.eq(delayed(m, ctl.bus.node.bit, c.BUS_TREE_STAGES + 1,
                                        name="window_bit", replica=True))
         m.d.comb += [
             decision.start.eq(start[-1] & in_pass),

@@ -20,15 +20,17 @@ async def _pass(ctx, dut, config, block, precision, drive=None, clear=False, wri
     ctx.set(dut.ctrl.precision, config.pmax if clear else precision)
     ctx.set(dut.clear, clear)
     ctx.set(dut.write_en, write)
-    ctx.set(dut.ctrl.restart, 1)             # E1: first read address (READ_LATENCY = 2)
+    ctx.set(dut.ctrl.restart, 1)             # E1: first read address (READ_LATENCY = 3)
     await ctx.tick()
     ctx.set(dut.ctrl.restart, 0)
     await ctx.tick()
     p = config.pmax if clear else precision
+    ctx.set(dut.ctrl.node.bit, not clear)    # `bit` leads the bits by a cycle
+    await ctx.tick()
     seen = {s: [] for s in ("north", "south", "west", "east")}
     for k in range(p + 2):
         ctx.set(dut.ctrl.node.first, k == 0)
-        ctx.set(dut.ctrl.node.bit, k < p and not clear)
+        ctx.set(dut.ctrl.node.bit, k + 1 < p and not clear)
         ctx.set(dut.ctrl.node.write, k >= 2)
         ctx.set(dut.ctrl.restart, k == p + 2 - config.READ_LATENCY)
         if drive is not None and k >= 2:

@@ -64,23 +64,25 @@ def cluster_run(config, base, p, values, const, north_row, iterations):
         ctx.set(dut.ctrl.precision, p)
         nc = dut.ctrl.node
         # Block entry (hdl/control.py): E0 the Sat word's address, E1 the flag word's, both
-        # loaded HOST_PORT_LATENCY cycles later.
+        # loaded HOST_PORT_LATENCY cycles later; the first read address READ_LATENCY = 3
+        # cycles before cycle 0, and `bit` a cycle ahead of the nodes' bits.
         ctx.set(dut.ctrl.enter, 1)
         await ctx.tick()
         ctx.set(dut.ctrl.enter, 0)
-        await ctx.tick()
-        ctx.set(nc.load_sat, 1)
-        ctx.set(dut.ctrl.restart, 1)             # READ_LATENCY = 2 cycles before cycle 0
+        ctx.set(dut.ctrl.restart, 1)
         await ctx.tick()
         ctx.set(dut.ctrl.restart, 0)
+        ctx.set(nc.load_sat, 1)
+        await ctx.tick()
         ctx.set(nc.load_sat, 0)
         ctx.set(nc.load_flag, 1)
+        ctx.set(nc.bit, 1)
         await ctx.tick()
         ctx.set(nc.load_flag, 0)
         for it in range(iterations):
             south = []
             for k in range(p + 2):
-                ctx.set(nc.bit, k < p)
+                ctx.set(nc.bit, k + 1 < p or k == p + 1 and it + 1 < iterations)
                 ctx.set(nc.first, k == 0)
                 ctx.set(nc.write, k >= 2)
                 ctx.set(nc.latch, k == 0 and it > 0)

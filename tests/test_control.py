@@ -117,5 +117,5 @@ def test_control_checks_its_config():
     with pytest.raises(TypeError, match="HarmonicConfig"):
         Control("66x72")
     with pytest.raises(ValueError, match="levels"):
-        Control(HarmonicConfig(array=(6, 12), blocks=(1, 1), pmax=80,
-                               schedule=tuple(range(4, 81, 4))))
+        Control(HarmonicConfig(array=(6, 12), blocks=(1, 1), pmax=100,
+                               schedule=tuple(range(5, 101, 5))))

@@ -18,8 +18,14 @@ def node_iteration(p, own, nbs, *, flag=None, sat=None):
     """Drive one iteration as the controller does; return what the node wrote and flagged.
 
     ``own`` is the node's stored value (RAM bits), ``nbs`` the (N, E, S, W) values. With
-    ``flag``/``sat`` the node first goes through a block entry (E1: Sat, E2: flag).
+    ``flag``/``sat`` the node first goes through a block entry (E2: Sat, E3: flag). The RAM
+    bit and ``bit`` come a cycle ahead of the cycle the node sends them (its send register).
     """
+
+    def ahead(ctx, k):
+        """Strobe and RAM bit of cycle k + 1."""
+        ctx.set(dut.ctrl.bit, k + 1 < p)
+        ctx.set(dut.ram.rdata, (own >> (k + 1)) & 1 if k + 1 < p else 0)
     dut = Node(CONFIG)
     out = {"written": [], "sent": []}
 
@@ -31,14 +37,14 @@ def node_iteration(p, own, nbs, *, flag=None, sat=None):
             ctx.set(dut.ctrl.load_sat, 0)
             ctx.set(dut.ram.ldata, flag)
             ctx.set(dut.ctrl.load_flag, 1)
-            await ctx.tick()
-            ctx.set(dut.ctrl.load_flag, 0)
+        ahead(ctx, -1)
+        await ctx.tick()
+        ctx.set(dut.ctrl.load_flag, 0)
         links = (dut.north, dut.east, dut.south, dut.west)
         for k in range(p + 2):
-            ctx.set(dut.ctrl.bit, k < p)
+            ahead(ctx, k)
             ctx.set(dut.ctrl.first, k == 0)
             ctx.set(dut.ctrl.write, k >= 2)
-            ctx.set(dut.ram.rdata, (own >> k) & 1 if k < p else 0)
             for link, v in zip(links, nbs):
                 ctx.set(link.bit, (v >> k) & 1 if k < p else 0)
             out["sent"].append(ctx.get(dut.out.bit))
