@@ -93,7 +93,9 @@ def cmd_precision(args) -> int:
     else:
         below = [s.stuck_below for s in searches if s.precision == bits][0]
         print(f"{inp.grid.name}: {bits} bits (the least fixed point has no stuck node at "
-              f"{bits} bits" + (f" and {below} at {bits - 1})" if below else ")"))
+              f"{bits} bits" + (f" and {below} at {bits - 1})" if below
+                                else f", the hardware's least precision)" if bits == MIN_PRECISION
+                                else ")"))
     return 0 if bits is not None else 1
 
 

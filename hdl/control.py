@@ -6,7 +6,7 @@ order, spending exactly the cycles that ``hdl/params.py`` names (``docs/architec
 Sequence of a run (the FSM's states)::
 
     START      not counted: counters to 0, first level, clear pass from block 0
-    E0 .. E3   block entry: Sat word, flag word, first read address (BLOCK_ENTER_CYCLES)
+    E0 .. E4   block entry: Sat word, flag word, first read address (BLOCK_ENTER_CYCLES)
     PASS       p + 2 cycles: the clear pass of a block (Sat/0 to every value word) or an
                iteration; cycle ``flag_latency`` of the next iteration decides (early stop:
                no node changed, or I iterations done), when the nodes' changed flags of

@@ -95,7 +95,7 @@ class EventEngine(wiring.Component):
     busy : Out(1)
         An event is being applied (from the cycle after ``take`` to ``done``).
     done : Out(1)
-        Combinational: the event's last cycle (the flag word is written back).
+        The event's last cycle (the flag word is written back); a register.
     ram : Out(ArrayHostLink)
         Word access to the cluster RAMs.
     ram_active : Out(1)
@@ -219,9 +219,13 @@ class EventEngine(wiring.Component):
                 m.d.sync += sat.eq(node_bit)
             with m.If(t == last):
                 m.d.sync += busy.eq(0)
+        # `done` as a register, set a cycle ahead: it enters the control's next-state logic
+        # (the comparison of `t` there was a critical path at 8.0 ns).
+        done = Signal()
+        m.d.sync += done.eq(busy & (t == last - 1))
         m.d.comb += [
             self.busy.eq(busy),
-            self.done.eq(busy & (t == last)),
+            self.done.eq(done),
             self.ram_active.eq(self.take & ~busy | busy),
         ]
         return m

@@ -40,7 +40,7 @@ Area (Yosys ``synth_xilinx -family xc4v``, inside a cluster; ``make synth``): 11
 """
 
 
-from amaranth.hdl import Module, Mux, Signal
+from amaranth.hdl import Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -108,13 +108,10 @@ class Node(wiring.Component):
             m.d.sync += sat.eq(self.ram.ldata)
 
         # Own bit h_k: Sat for a constant node, else the RAM bit; 0 outside the word. A
-        # register: `ctrl.bit` and the RAM bit come a cycle ahead. The bit of cycle 0 is
-        # formed in the entry cycle that loads the flag (E3), so the flag is taken from
-        # `ldata` there.
-        const_now = Signal()
-        m.d.comb += const_now.eq(Mux(ctrl.load_flag, self.ram.ldata, const))
+        # register: `ctrl.bit` and the RAM bit come a cycle ahead (bit 0 in the last entry
+        # cycle, after both flags are loaded: one LUT4).
         h = Signal()
-        m.d.sync += h.eq(ctrl.bit & (const_now | self.ram.rdata) & (~const_now | sat))
+        m.d.sync += h.eq(ctrl.bit & (const | self.ram.rdata) & (~const | sat))
         m.d.comb += self.out.bit.eq(h)
 
         # -- Update: serial sum of the four neighbours, written 2 bits lower ---------------

@@ -274,12 +274,13 @@ class HarmonicConfig:
         """Cycles of one iteration: p + 2 (serial sum, divide by 4 = write 2 cycles late)."""
         return precision + 2
 
-    #: Cycles to enter a block (E0 .. E3): the Sat word's and the flag word's addresses on
-    #: port B, each word loaded into the nodes HOST_PORT_LATENCY cycles later from the
-    #: register behind the RAM (the same register as the host's reads: no path from the
-    #: RAM's output into the nodes, and the register can be the RAM's own output register);
-    #: the first read address leaves meanwhile (READ_LATENCY before the pass).
-    BLOCK_ENTER_CYCLES = 2 + HOST_PORT_LATENCY
+    #: Cycles to enter a block (E0 .. E4): the Sat word's and the flag word's addresses on
+    #: port B (E0, E1), each word loaded into the nodes HOST_PORT_LATENCY cycles later from
+    #: the register behind the RAM (E2, E3; the same register as the host's reads: no path
+    #: from the RAM's output into the nodes, and the register can be the RAM's own output
+    #: register), then the nodes' send registers take bit 0 (E4) from the loaded flags. The
+    #: first read address leaves meanwhile (READ_LATENCY before the pass).
+    BLOCK_ENTER_CYCLES = 3 + HOST_PORT_LATENCY
     #: Cycles from a read address on the control bus to the nodes sending that word's bits:
     #: the RAM's registered address, a register on its output (the RAM's clock-to-out would
     #: otherwise start the node's longest path; a vendor tool packs it into the RAM), then

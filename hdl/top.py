@@ -284,12 +284,15 @@ class HarmonicTop(wiring.Component):
         # The decision cycle of a visit's last iteration also raises pass_start (a next
         # iteration starts there speculatively); only a pass that goes on is read, so the
         # robot never gets a decision made of the streams that follow the visit.
-        in_pass = Signal()
-        # (The nodes send a bit a cycle after its strobe: their send register.)
-        m.d.comb += in_pass.eq(delayed(m, ctl.bus.node.bit, c.BUS_TREE_STAGES + 1,
-                                       name="window_bit", replica=True))
+        # The `bit` strobe as the nodes take it; they send the bit a cycle later (their send
+        # register). The decision's start is a register (it selects in every serial stage of
+        # the decision module): it is set a cycle ahead from the stage before.
+        sending = delayed(m, ctl.bus.node.bit, c.BUS_TREE_STAGES, name="window_bit",
+                          replica=True)
+        decision_start = Signal()
+        m.d.sync += decision_start.eq(start[-2] & sending)
         m.d.comb += [
-            decision.start.eq(start[-1] & in_pass),
+            decision.start.eq(decision_start),
             decision.start_fresh.eq(clean[-1]),
             decision.moved.eq(moved),
             host.dir_fresh.eq(dir_fresh),

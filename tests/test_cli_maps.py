@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from gen.cli import main
+from hdl.params import MIN_PRECISION
 from sim.golden import bignum
 from sim.maps import load_map
 from sim.planning.precision import find_precision
@@ -113,10 +114,11 @@ def test_automatic_configuration_and_the_precision_command(house, tmp_path, caps
     assert answer["runs"][0]["stuck_below"] > 0 and answer["runs"][0]["goals"] == [[20, 19]]
     text = Run(capsys, "precision", f"{MAPS}/room-3x3.txt")  # the goal of the map
     assert text.returncode == 0, text.stderr
+    # 5 bits is the hardware's least precision (MIN_PRECISION): the search starts there.
     assert text.stdout == ("room-3x3: 5 bits (the least fixed point has no stuck node at 5 "
-                           "bits and 1 at 4)\n")
+                           "bits, the hardware's least precision)\n")
     _, small, _ = _plan(capsys, tmp_path / "small", f"{MAPS}/room-3x3.txt", "--schedule", "auto")
-    assert small["schedule"] == [4, 5] and small["precision"] == 5
+    assert small["schedule"] == [5] and small["precision"] == 5
     assert small["config"]["pmax"] == 255
     assert small["config"]["auto"]["chosen"] == ["blocks", "schedule"]
     # A 12x18 array needs 3x3 blocks for the cropped room: no room for pmax 255.
@@ -159,8 +161,10 @@ BAD = {
     "cannot be made to fit": (["{snake}", "--array", "3x6"],
                               r"5x7 blocks of 3x6, which leave room for pmax 28 .*at 28 bits "
                               r"still has stuck nodes: give a larger --array"),
-    "not even at 4 bits": (["{house}", "--goal-world", GOAL_M, "--array", "3x6", "--no-crop"],
-                           r"280 x 5 > 1024 words even at the minimum 4 bits"),
+    "not even at the least precision": (["{house}", "--goal-world", GOAL_M, "--array", "3x6",
+                                         "--no-crop"],
+                                        rf"280 x {MIN_PRECISION + 1} > 1024 words even at the "
+                                        rf"minimum {MIN_PRECISION} bits"),
 }
 
 

@@ -69,16 +69,17 @@ def cluster_run(config, base, p, values, const, north_row, iterations):
         ctx.set(dut.ctrl.enter, 1)
         await ctx.tick()
         ctx.set(dut.ctrl.enter, 0)
+        await ctx.tick()
+        ctx.set(nc.load_sat, 1)
         ctx.set(dut.ctrl.restart, 1)
         await ctx.tick()
         ctx.set(dut.ctrl.restart, 0)
-        ctx.set(nc.load_sat, 1)
-        await ctx.tick()
         ctx.set(nc.load_sat, 0)
         ctx.set(nc.load_flag, 1)
-        ctx.set(nc.bit, 1)
         await ctx.tick()
         ctx.set(nc.load_flag, 0)
+        ctx.set(nc.bit, 1)
+        await ctx.tick()
         for it in range(iterations):
             south = []
             for k in range(p + 2):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from hdl.params import HarmonicConfig
+from hdl.params import MIN_PRECISION, HarmonicConfig
 from sim import golden
 from sim.golden import bignum
 from sim.maps import generators
@@ -154,7 +154,7 @@ def test_counters_and_cycle_model_add_up():
 # -- precision --------------------------------------------------------------------------------
 def _min_bits(length):
     grid = generators.corridor(length)
-    for p in range(4, 4 * length):
+    for p in range(MIN_PRECISION, 4 * length):
         cfg = HarmonicConfig(array=(3, length + 2), cluster=(3, 1), blocks=(1, 1), pmax=p,
                              schedule=(p,), iters=6, hardware=False)
         _, r = _run(grid.free, grid.goals, cfg)

@@ -18,7 +18,7 @@ def node_iteration(p, own, nbs, *, flag=None, sat=None):
     """Drive one iteration as the controller does; return what the node wrote and flagged.
 
     ``own`` is the node's stored value (RAM bits), ``nbs`` the (N, E, S, W) values. With
-    ``flag``/``sat`` the node first goes through a block entry (E2: Sat, E3: flag). The RAM
+    ``flag``/``sat`` the node first goes through a block entry (E2: Sat, E3: flag, E4). The RAM
     bit and ``bit`` come a cycle ahead of the cycle the node sends them (its send register).
     """
 
@@ -37,9 +37,10 @@ def node_iteration(p, own, nbs, *, flag=None, sat=None):
             ctx.set(dut.ctrl.load_sat, 0)
             ctx.set(dut.ram.ldata, flag)
             ctx.set(dut.ctrl.load_flag, 1)
+            await ctx.tick()
+            ctx.set(dut.ctrl.load_flag, 0)
         ahead(ctx, -1)
         await ctx.tick()
-        ctx.set(dut.ctrl.load_flag, 0)
         links = (dut.north, dut.east, dut.south, dut.west)
         for k in range(p + 2):
             ahead(ctx, k)

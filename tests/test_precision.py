@@ -120,5 +120,5 @@ def test_a_map_that_cannot_be_made_to_fit_says_what_would():
     with pytest.raises(FitError, match=r"still has stuck nodes: give a larger --array "
                                        r"\(192x192 takes it in 2x2 blocks"):
         choose_config((384, 384), needed=lambda limit: None)
-    with pytest.raises(FitError, match=r"even at the minimum 4 bits: .*--scale 8"):
+    with pytest.raises(FitError, match=rf"even at the minimum {MIN_PRECISION} bits: .*--scale 8"):
         choose_config((1000, 1000), needed=_never)
