@@ -200,7 +200,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
                   freq_mhz: float = CLOCK_MHZ, device: str | None = None,
                   package: str | None = None, work_dir=None, jobs: int | None = None,
                   timeout: float | None = None, router: str = ROUTERS[0],
-                  ram_output_registers: bool = True) -> dict:
+                  ram_output_registers: bool = True, speed: int | None = None) -> dict:
     """Synthesise ``verilog_path`` and place and route it once per seed; report fmax.
 
     Parameters
@@ -230,6 +230,9 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ECP5: pack the registers behind block RAM outputs into the DP16KD's output register
         (:func:`gen.bram_outreg.absorb_output_registers`, what the vendor tools do); False
         times the RAMs as Yosys maps them (``REGMODE NOREG``).
+    speed : int, optional
+        ECP5 speed grade (6, the slowest and nextpnr's default, 7 or 8, the fastest, as the
+        UCF's XC4VLX160-12 is among the Virtex-4 grades).
 
     Returns
     -------
@@ -293,6 +296,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
             report = work / f"{top}_{family}_seed{seed}.json"
             cmd = [*nextpnr, f"--{device}", "--package", package, "--json", netlist,
                    "--freq", f"{freq_mhz:g}", "--seed", str(seed), "--router", router,
+                   *(["--speed", str(speed)] if speed is not None else []),
                    "--timing-allow-fail", "--report", report.name]
             seconds = _run(cmd, work, work / f"{top}_{family}_seed{seed}.log",
                            f"nextpnr-{family} (seed {seed})", timeout, keep)
@@ -322,6 +326,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         "top": top,
         "target_mhz": freq_mhz,
         "router": router,
+        "speed": speed,
         "synth_seconds": round(synth_s, 2),
         "runs": runs,
         "fmax_min": min(fmax),
@@ -335,8 +340,9 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
 def format_table(result: dict) -> str:
     """Text table of an :func:`estimate_fmax` result."""
     target = result["target_mhz"]
+    speed = f" speed {result['speed']}" if result.get("speed") else ""
     lines = [f"fmax of {result['top']} on {result['family']} ({result['part']} "
-             f"{result['package']}), target {target:g} MHz, synthesis "
+             f"{result['package']}{speed}), target {target:g} MHz, synthesis "
              f"{result['synth_seconds']:.1f} s",
              f"{'seed':>6}  {'fmax MHz':>9}  {'target':>6}  {'P&R s':>6}  clocks"]
     for run in result["runs"]:
@@ -367,7 +373,8 @@ def format_table(result: dict) -> str:
 
 def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MHZ,
                   timeout: float | None = None, progress=None,
-                  router: str = ROUTERS[0], ram_output_registers: bool = True) -> dict:
+                  router: str = ROUTERS[0], ram_output_registers: bool = True,
+                  speed: int | None = None) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
     Seeds run one after the other (``jobs=1``): a whole-design run takes minutes and the
@@ -394,7 +401,7 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
             progress(f"{name}: {config.describe()}: synthesis and {len(seeds)} seed(s)")
         result = estimate_fmax(src, "top", family="ecp5", seeds=seeds, freq_mhz=freq_mhz,
                                work_dir=work, jobs=1, timeout=timeout, router=router,
-                               ram_output_registers=ram_output_registers)
+                               ram_output_registers=ram_output_registers, speed=speed)
         results[name] = {"config": config.as_dict(), **result}
         if progress is not None:
             progress(format_table(result))
@@ -408,7 +415,8 @@ def design_table(results: dict) -> str:
     for name, res in results.items():
         cfg = res["config"]
         what = (f"array {cfg['array'][0]}x{cfg['array'][1]}, blocks "
-                f"{cfg['blocks'][0]}x{cfg['blocks'][1]}, pmax {cfg['pmax']}")
+                f"{cfg['blocks'][0]}x{cfg['blocks'][1]}, pmax {cfg['pmax']}"
+                + (f", speed {res['speed']}" if res.get("speed") else ""))
         for run in res["runs"]:
             cp = run.get("critical_path") or {}
             path = (f"{cp.get('start')} -> {cp.get('end')} ({cp.get('delay_ns')} ns, "
@@ -427,7 +435,8 @@ def _design_main(args) -> int:
     results = design_timing(sizes, args.out, seeds=seeds, freq_mhz=args.freq,
                             progress=lambda text: print(text, flush=True),
                             router=args.router,
-                            ram_output_registers=not args.no_ram_output_registers)
+                            ram_output_registers=not args.no_ram_output_registers,
+                            speed=args.speed)
     out = Path(args.out)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "timing.md").write_text(design_table(results))
@@ -452,6 +461,8 @@ def main(argv=None) -> int:
                         help="nextpnr router (default %(default)s)")
     parser.add_argument("--device", help="nextpnr device option, e.g. 85k, 25k, hx8k, up5k")
     parser.add_argument("--package", help="package, e.g. CABGA756, ct256")
+    parser.add_argument("--speed", type=int, choices=(6, 7, 8),
+                        help="ECP5 speed grade (default nextpnr's, 6: the slowest)")
     parser.add_argument("--work-dir", help="keep netlists, reports and logs here")
     parser.add_argument("--no-ram-output-registers", action="store_true",
                         help="ECP5: time the block RAMs as Yosys maps them (REGMODE NOREG), "
@@ -471,7 +482,8 @@ def main(argv=None) -> int:
         result = estimate_fmax(args.verilog, args.top, family=args.family, seeds=seeds,
                                freq_mhz=args.freq, device=args.device, package=args.package,
                                work_dir=args.work_dir, router=args.router,
-                               ram_output_registers=not args.no_ram_output_registers)
+                               ram_output_registers=not args.no_ram_output_registers,
+                               speed=args.speed)
     except (ValueError, ToolNotFoundError, TimingError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -224,11 +224,15 @@ class Control(wiring.Component):
 
         # The next level's precision and whether there is one, as registers: the sweep end
         # would otherwise index the level file by a sum in front of `p` (8 LUT levels, the
-        # critical path once the bus had its tree). They follow `level` and the file a cycle
-        # late; the sweep end that reads them comes a block visit after either changes.
+        # critical path once the bus had its tree). The index `level + 1` is a register too
+        # (the sum in front of the level file's multiplexer was a critical path at 7.9 ns).
+        # They follow `level` and the file two cycles late; the sweep end that reads them
+        # comes a block visit after either changes.
+        level_up = Signal(range(MAX_LEVELS + 1))
         next_p = Signal(pw)
         more_levels = Signal()
-        m.d.sync += [next_p.eq(levels[level + 1]), more_levels.eq(level + 1 < n_levels)]
+        m.d.sync += [level_up.eq(level + 1), next_p.eq(levels[level_up]),
+                     more_levels.eq(level_up < n_levels)]
 
         # The pass's precision and last cycle as registers: they change at least two cycles
         # before a pass uses them (a block entry lies between), and comparing `k` with a

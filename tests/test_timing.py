@@ -52,6 +52,17 @@ def test_fmax_ecp5_one_seed(counter_v, tmp_path):
     assert (tmp_path / "counter_ecp5_seed1.json").is_file()
 
 
+@pytest.mark.skipif(tools_missing("ecp5") is not None, reason=str(tools_missing("ecp5")))
+def test_speed_grade_and_ram_packing_are_reported(counter_v):
+    result = estimate_fmax(counter_v, "counter", seeds=(1,), speed=8)
+    assert result["speed"] == 8 and "speed 8" in timing.format_table(result)
+    # The fastest grade times the same counter faster than nextpnr's default (6).
+    slow = estimate_fmax(counter_v, "counter", seeds=(1,))
+    assert slow["speed"] is None and result["fmax_min"] > 1.1 * slow["fmax_min"]
+    # No RAM in a counter: nothing packed, nothing left.
+    assert result["ram_output_registers"] == {"ports": 0, "registers": 0, "ports_left": 0}
+
+
 @pytest.mark.skipif(tools_missing("ice40") is not None, reason=str(tools_missing("ice40")))
 def test_cli_table_ice40(counter_v, capsys):
     assert timing.main([str(counter_v), "--top", "counter", "--family", "ice40",
