@@ -33,10 +33,11 @@ from __future__ import annotations
 
 from amaranth.hdl import Array as ValueArray
 from amaranth.hdl import Module, Mux, Signal
-from amaranth.lib import data, fifo, wiring
+from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.counters import attach_counters
+from hdl.event_fifo import EventFIFO
 from hdl.events import EventEngine, EventLayout
 from hdl.links import ArrayHostLink, ControlBus
 from hdl.params import HOST_PORT_LATENCY, HarmonicConfig
@@ -299,12 +300,9 @@ class Control(wiring.Component):
 
         # -- event FIFOs: incoming, held raising, held lowering ----------------------------
         width = EventLayout(c).size
-        m.submodules.incoming_events = incoming = fifo.SyncFIFO(width=width,
-                                                                depth=EVENT_FIFO_DEPTH)
-        m.submodules.held_raising = held_raise = fifo.SyncFIFO(width=width,
-                                                               depth=EVENT_FIFO_DEPTH)
-        m.submodules.held_lowering = held_lower = fifo.SyncFIFO(width=width,
-                                                                depth=EVENT_FIFO_DEPTH)
+        m.submodules.incoming_events = incoming = EventFIFO(width=width, depth=EVENT_FIFO_DEPTH)
+        m.submodules.held_raising = held_raise = EventFIFO(width=width, depth=EVENT_FIFO_DEPTH)
+        m.submodules.held_lowering = held_lower = EventFIFO(width=width, depth=EVENT_FIFO_DEPTH)
         m.d.comb += [
             incoming.w_data.eq(self.event.as_value()),
             incoming.w_en.eq(self.event_valid),

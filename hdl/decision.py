@@ -149,6 +149,7 @@ class Decision(wiring.Component):
         # -- serial subtractors, windows, snapshots -------------------------------------------
         borrow = {X: Signal(name=f"borrow_{X}") for X in _NEIGHBOURS}
         nonzero = {X: Signal(name=f"nonzero_{X}") for X in _NEIGHBOURS}
+        positive = {X: Signal(name=f"positive_{X}") for X in _NEIGHBOURS}  # ~borrow & nonzero
         window = {X: Signal(bits, name=f"window_{X}") for X in _NEIGHBOURS}
         window_next = {X: Signal(bits, name=f"window_next_{X}") for X in _NEIGHBOURS}
         diff = {X: Signal(name=f"diff_{X}") for X in _NEIGHBOURS}
@@ -173,10 +174,15 @@ class Decision(wiring.Component):
                     Cat(*(Mux(k == i, diff[X], w_in[i]) for i in range(bits))))
             with m.Else():
                 m.d.comb += window_next[X].eq(Cat(w_in[1:], diff[X]))
+            borrow_next = (~x & h) | (~(x ^ h) & b_in)
+            nonzero_next = Mux(self.start, 0, nonzero[X]) | diff[X]
             with m.If(active):
                 m.d.sync += [
-                    borrow[X].eq((~x & h) | (~(x ^ h) & b_in)),
-                    nonzero[X].eq(Mux(self.start, 0, nonzero[X]) | diff[X]),
+                    borrow[X].eq(borrow_next),
+                    nonzero[X].eq(nonzero_next),
+                    # "h - x > 0" kept as a register of its own, from the same next values:
+                    # stage 1 starts at a flip-flop, not at two (a LUT level off its path).
+                    positive[X].eq(~borrow_next & nonzero_next),
                     window[X].eq(window_next[X]),
                 ]
             with m.If(snap[X]):
@@ -191,11 +197,9 @@ class Decision(wiring.Component):
         # -- stage 1: latest snapshot among the positive differences ------------------------
         fire1 = Signal()
         m.d.sync += fire1.eq(last)
-        positive = {X: Signal(name=f"positive_{X}") for X in _NEIGHBOURS}
         winner = {X: Signal(name=f"winner_{X}") for X in _NEIGHBOURS}
         chosen = {Y: Signal(bits, name=f"chosen_{Y}") for Y in _NEIGHBOURS}
         for X in _NEIGHBOURS:
-            m.d.comb += positive[X].eq(~borrow[X] & nonzero[X])
             latest = Const(1)
             for Y in _NEIGHBOURS:
                 if Y != X:

@@ -42,7 +42,9 @@ RAM_DEPTH = 1024
 #: Width of one block RAM word: one bit per node of a cluster.
 RAM_WIDTH = 18
 #: Smallest precision the bit-serial pipeline handles (the next iteration reads bit 0 while
-#: the last bits of the current one are still being written).
+#: the last bits of the current one are still being written; it reads each bit ``p - 4``
+#: cycles after its write with the nodes' send and write registers: ``READ_LATENCY``,
+#: ``WRITE_STAGES``). 4 before the send register.
 MIN_PRECISION = 5
 #: Number of levels T of the default arithmetic precision schedule (paper, 3.2.3).
 DEFAULT_LEVELS = 8
@@ -293,8 +295,9 @@ class HarmonicConfig:
     #: border): each cluster registers its write data with the write strobe and address, so
     #: no path runs from a node through the neighbour's adder in the next cluster into that
     #: cluster's RAM in one cycle. A bit is written a cycle later; the next iteration reads it
-    #: ``p - 4`` cycles after that (``p >= MIN_PRECISION = 5``, with ``READ_LATENCY``). The clear pass is one cycle
-    #: longer (its last write would meet the next block's entry read on port B), and the
+    #: ``p - 4`` cycles after that (``p >= MIN_PRECISION = 5``, with ``READ_LATENCY``). The
+    #: clear pass is one cycle longer (its last write would meet the next block's entry read
+    #: on port B), and the
     #: control drops the write of a cut pass's decision cycle (a stable block's write, which
     #: changes nothing) for the same reason, so visits cost nothing. 0 or 1.
     WRITE_STAGES = 1
