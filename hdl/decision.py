@@ -138,13 +138,17 @@ class Decision(wiring.Component):
         active = Signal()
         last = Signal()
         filling = Signal()          # k < bits: windows fill up, every snapshot is taken
+        # "k + 1 == p" of the next cycle, as a register (the sum and comparison in front of
+        # `busy` were a critical path at 8.0 ns); at a start k = 0 and p = `precision`.
+        next_is_last = Signal()
         m.d.comb += [
             active.eq(self.start | busy),
-            last.eq(active & ((k + 1 == p) | (p == 0))),
+            last.eq(active & Mux(self.start, self.precision <= 1, next_is_last)),
             filling.eq(k < bits),
         ]
         with m.If(active):
-            m.d.sync += [k_reg.eq(k + 1), busy.eq(~last), p_reg.eq(p)]
+            m.d.sync += [k_reg.eq(k + 1), busy.eq(~last), p_reg.eq(p),
+                         next_is_last.eq((k + 2 == p) | (p == 0))]
 
         # -- serial subtractors, windows, snapshots -------------------------------------------
         borrow = {X: Signal(name=f"borrow_{X}") for X in _NEIGHBOURS}
