@@ -36,6 +36,7 @@ from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
+from hdl.bus_tree import delayed
 from hdl.counters import attach_counters
 from hdl.event_fifo import EventFIFO
 from hdl.events import EventEngine, EventLayout
@@ -307,10 +308,21 @@ class Control(wiring.Component):
             incoming.w_data.eq(self.event.as_value()),
             incoming.w_en.eq(self.event_valid),
             self.event_ready.eq(incoming.w_rdy),
-            held_raise.w_data.eq(incoming.r_data),
-            held_lower.w_data.eq(incoming.r_data),
         ]
         head_raising = ~data.View(EventLayout(c), incoming.r_data).kind[1]
+        # A held event reaches its FIFO a cycle after the hold, from registers: the hold
+        # decision (state, the incoming head) no longer runs into the held FIFO's flags (a
+        # critical path at 8.5 ns). The held FIFOs are read at a sweep end, a block visit
+        # after any hold.
+        hold_raise, hold_lower = Signal(), Signal()
+        held_event = Signal(width)
+        hold_raise_q = delayed(m, hold_raise, 1, name="hold_raise_q")
+        hold_lower_q = delayed(m, hold_lower, 1, name="hold_lower_q")
+        m.d.sync += held_event.eq(incoming.r_data)
+        m.d.comb += [
+            held_raise.w_en.eq(hold_raise_q), held_raise.w_data.eq(held_event),
+            held_lower.w_en.eq(hold_lower_q), held_lower.w_data.eq(held_event),
+        ]
 
         # -- event engine: read-modify-write of one node's words ---------------------------
         m.submodules.event_engine = engine = EventEngine(c)
@@ -364,9 +376,9 @@ class Control(wiring.Component):
                     # Hold: one cycle, then look again.
                     m.d.comb += incoming.r_en.eq(1)
                     with m.If(head_raising):
-                        m.d.comb += held_raise.w_en.eq(1)
+                        m.d.comb += hold_raise.eq(1)
                     with m.Else():
-                        m.d.comb += held_lower.w_en.eq(1)
+                        m.d.comb += hold_lower.eq(1)
                 with m.Else():
                     m.d.comb += bus.enter.eq(1)
                     m.d.sync += [its.eq(0), k.eq(0)]

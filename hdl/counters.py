@@ -6,14 +6,15 @@ same word offsets in lock-step), which takes three adders, two counters and two 
 out of each of the 264 clusters. Timing, for block base ``B`` and precision ``p``
 (``top = B + pmax`` is the flag word)::
 
-    cycle      E0        E1        E2        E3        k = 0 .. p-3    p-2, p-1   p         p + 1
+    cycle      E0        E1        E2        E3, E4    k = 0 .. p-4    p-3, p-2   p - 1     p, p + 1
     raddr      -         -         top - p   R + 1     R + 1           -          top - p   R + 1
     waddr      top - 1   top       -         -         W (writes at k = 2 .. p+1, bit k - 2)
 
-``raddr`` is combinational (it feeds the RAMs' registered address); the word of an address
-reaches the nodes ``READ_LATENCY`` = 2 cycles later (the RAM's address register, then the
-register on its output), so the read counter restarts (``restart``) two cycles before a
-pass's cycle 0: in ``E2`` at block entry, in cycle ``p`` of the pass before. The W counter is
+``raddr`` is combinational (it feeds the RAMs' registered address); the nodes send the bits of
+an address's word ``READ_LATENCY`` = 3 cycles later (the RAM's address register, the register
+on its output, the nodes' send registers), so the read counter restarts (``restart``) three
+cycles before a pass's cycle 0: in ``E2`` at block entry, in cycle ``p - 1`` of the pass
+before. The W counter is
 loaded with bit 0's word (``top - p``) in cycle 0 (``first``) and counted on ``write``. The
 clusters and the border nodes register ``waddr`` with the write data (``WRITE_STAGES``), so a
 write reaches the RAM a cycle after the table shows it.

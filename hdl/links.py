@@ -86,8 +86,10 @@ class NodeControl(wiring.Signature):
     Members
     -------
     bit : Out(1)
-        Cycles ``0 .. p-1`` of an iteration: the RAM bit is a value bit (otherwise the node
-        sends 0, which flushes the adder's carry).
+        A cycle ahead of cycles ``0 .. p-1`` of an iteration (cycles ``-1 .. p-2``: the last
+        entry cycle or the previous pass's last cycle, then ``k + 1 < p``): the RAM bit is a
+        value bit, which the node's send register sends next cycle (otherwise it sends 0,
+        which flushes the adder's carry).
     first : Out(1)
         Cycle 0 of an iteration: restart the comparators and the changed flag.
     write : Out(1)
@@ -130,8 +132,8 @@ class ControlBus(wiring.Signature):
         Entry cycle ``E0``: the W port reads the Sat word ``base + pmax - 1``.
     restart : Out(1)
         The read address goes to bit 0 (``base + pmax - p``) instead of counting up,
-        ``READ_LATENCY`` = 2 cycles before a pass's cycle 0: in ``E2`` and in cycle ``p`` of
-        every iteration.
+        ``READ_LATENCY`` = 3 cycles before a pass's cycle 0: in ``E2`` and in cycle ``p - 1``
+        of every iteration.
     raddr : Out(address_width)
         Port A (read) address of every RAM: the R counter (:class:`hdl.counters.Counters`,
         one for the whole array).
