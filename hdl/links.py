@@ -16,7 +16,7 @@ signature           driver                               receiver (``In(...)``)
 ==================  ===================================  =====================================
 
 Timing of the phase strobes, for one iteration at precision ``p`` (cycles ``k = 0 .. p+1``)
-and one block entry (cycles ``E0 .. E3``), is in ``docs/architecture.md`` and in
+and one block entry (cycles ``E0 .. E4``), is in ``docs/architecture.md`` and in
 :class:`ControlBus`.
 """
 

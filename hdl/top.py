@@ -236,7 +236,7 @@ class HarmonicTop(wiring.Component):
             window.west.eq(border.west), window.east.eq(border.east),
             window.x.eq(rp_x), window.y.eq(rp_y),
         ]
-        # Registered: the block changes at least four cycles (E0 .. E3) before a pass starts.
+        # Registered: the block changes at least five cycles (E0 .. E4) before a pass starts.
         here = Signal()
         m.d.sync += here.eq(rp_inside & (rp_block == ctl.block))
         # The window runs in step with the nodes: the control's pass strobes and `bit` go
