@@ -64,6 +64,10 @@ def _check_config(config) -> HarmonicConfig:
     if config.WRITE_STAGES not in (0, 1):
         # One stage is covered by dropping the cut pass's write in its decision cycle.
         raise ValueError(f"WRITE_STAGES is {config.WRITE_STAGES}; the control handles 0 or 1")
+    if config.READ_LATENCY != 3:
+        # The clusters and border nodes are built with the three stages (RAM address, RAM
+        # output register, send register); the control's restart and `bit` follow them.
+        raise ValueError(f"READ_LATENCY is {config.READ_LATENCY}; the datapath has 3 stages")
     return config
 
 

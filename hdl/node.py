@@ -36,7 +36,7 @@ against the golden definition at every converged sweep on many maps. (Away from 
 the flag is not the paper's stuck test and nothing reads it there.)
 
 Area (Yosys ``synth_xilinx -family xc4v``, inside a cluster; ``make synth``): 11 LUT4 and
-9 flip-flops, each LUT's function written out below so that ABC keeps that mapping.
+10 flip-flops, each LUT's function written out below so that ABC keeps that mapping.
 """
 
 

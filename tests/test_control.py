@@ -119,3 +119,12 @@ def test_control_checks_its_config():
     with pytest.raises(ValueError, match="levels"):
         Control(HarmonicConfig(array=(6, 12), blocks=(1, 1), pmax=100,
                                schedule=tuple(range(5, 101, 5))))
+
+
+def test_control_checks_the_datapath_stages(monkeypatch):
+    # The clusters and border nodes are built with READ_LATENCY = 3 stages; a config that
+    # says otherwise is refused rather than run out of step.
+    config = HarmonicConfig(array=(6, 12), blocks=(1, 1), pmax=16)
+    monkeypatch.setattr(HarmonicConfig, "READ_LATENCY", 2)
+    with pytest.raises(ValueError, match="READ_LATENCY is 2; the datapath has 3 stages"):
+        Control(config)
