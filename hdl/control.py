@@ -23,7 +23,7 @@ Every RAM address on the bus comes from registers: the block base is a register 
 ``pmax + 1`` from block to block (and looked up in a table of constants for the robot's block),
 never a product (``docs/architecture.md``, Timing).
 
-Events are applied by :class:`hdl.events.EventEngine` (3 + 2 * (pmax + 1) cycles). The state
+Events are applied by :class:`hdl.events.EventEngine` (``HarmonicConfig.event_cycles()``). The state
 that takes an event is the engine's take cycle; the control then waits in a state named after
 where it goes when the engine is done: ``APPLY`` (back to BOUNDARY), ``APPLY_HELD_RAISE`` and
 ``APPLY_HELD_LOWER`` (the next held event of that kind, or a rising/falling sweep).

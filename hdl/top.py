@@ -118,14 +118,16 @@ class HarmonicTop(wiring.Component):
         # access in those cycles still lands before the first access of the engine or a
         # run), and opens as much after the control stops, when the last access of the
         # clusters (that far behind the control's bus) is done.
-        engine_port = Signal()
-        m.d.sync += engine_port.eq(ctl.ram_active)
+        engine_port = delayed(m, ctl.ram_active, 1, name="engine_port")
         # Both terms delayed apart (not their AND): the FSM state and the take stay one
         # register away from the host's write gate (a critical path at 9.1 ns).
+        # The engine term is `ram_active` BUS_TREE_STAGES cycles ago: the owner register
+        # delayed further, not a second copy of it.
+        active_then = (delayed(m, engine_port, tree - 1, name="ram_free_active") if tree
+                       else ctl.ram_active)
         ram_free = Signal()
-        m.d.comb += ram_free.eq(
-            delayed(m, ctl.stopped, c.BUS_TREE_STAGES, name="ram_free_stopped")
-            & ~delayed(m, ctl.ram_active, c.BUS_TREE_STAGES, name="ram_free_active"))
+        m.d.comb += ram_free.eq(delayed(m, ctl.stopped, tree, name="ram_free_stopped")
+                                & ~active_then)
         with m.If(engine_port):
             m.d.comb += [
                 dp.host.cluster.eq(ctl.ram.cluster),
@@ -241,8 +243,8 @@ class HarmonicTop(wiring.Component):
         m.d.sync += here.eq(rp_inside & (rp_block == ctl.block))
         # The window runs in step with the nodes: the control's pass strobes and `bit` go
         # through as many registers as the bus's tree.
-        pass_start = delayed(m, ctl.pass_start, c.BUS_TREE_STAGES, name="window_pass_start")
-        pass_cut = delayed(m, ctl.pass_cut, c.BUS_TREE_STAGES, name="window_pass_cut")
+        pass_start = delayed(m, ctl.pass_start, tree, name="window_pass_start")
+        pass_cut = delayed(m, ctl.pass_cut, tree, name="window_pass_cut")
         start = Signal(WINDOW_LATENCY)
         m.d.sync += start.eq(Cat(pass_start & here, start[:-1]))
         # A pass cut after a visit's last iteration (its speculative start, hdl/control.py)
@@ -287,7 +289,7 @@ class HarmonicTop(wiring.Component):
         # The `bit` strobe as the nodes take it; they send the bit a cycle later (their send
         # register). The decision's start is a register (it selects in every serial stage of
         # the decision module): it is set a cycle ahead from the stage before.
-        sending = delayed(m, ctl.bus.node.bit, c.BUS_TREE_STAGES, name="window_bit",
+        sending = delayed(m, ctl.bus.node.bit, tree, name="window_bit",
                           replica=True)
         decision_start = Signal()
         m.d.sync += decision_start.eq(start[-2] & sending)
