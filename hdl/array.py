@@ -24,7 +24,7 @@ from hdl.bus_tree import BusStage, delayed
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
-from hdl.params import FLAG_OR_FANIN, HOST_PORT_LATENCY, HarmonicConfig
+from hdl.params import ARRAY_READ_STAGES, FLAG_OR_FANIN, HOST_PORT_LATENCY, HarmonicConfig
 
 __all__ = ["ArrayDatapath", "Array"]
 
@@ -152,20 +152,28 @@ class ArrayDatapath(wiring.Component):
         ]
 
         # -- Host word access: address and data to all, write strobe and read mux by index --
-        # Read data is HOST_PORT_LATENCY cycles late, so is its select.
-        sel_q = host.cluster
-        for i in range(HOST_PORT_LATENCY):
-            later = Signal.like(host.cluster, name=f"sel_q{i}")
-            m.d.sync += later.eq(sel_q)
-            sel_q = later
         for k, cl in enumerate(flat):
             m.d.comb += [
                 cl.host.addr.eq(host.addr),
                 cl.host.wdata.eq(host.wdata),
                 cl.host.we.eq(host.we & (host.cluster == k)),
             ]
+        # The clusters' words are HOST_PORT_LATENCY cycles late. The read multiplexer has
+        # ARRAY_READ_STAGES = 1 register: groups of `2**low` clusters in raster order (a row
+        # of clusters, placed together), each multiplexed into a register near its RAMs, then
+        # the groups into the port. Each select is the cluster index as late as its data.
+        sel = delayed(m, host.cluster, HOST_PORT_LATENCY, name="read_sel")
+        low = (len(flat) - 1).bit_length() // 2
+        groups = [flat[g:g + (1 << low)] for g in range(0, len(flat), 1 << low)]
+        picked = []
+        for g, group in enumerate(groups):
+            word = Signal.like(host.rdata, name=f"read_group_{g}")
+            words = ValueArray(cl.host.rdata for cl in group)
+            m.d.sync += word.eq(words[sel[:low]] if low else words[0])
+            picked.append(word)
+        group_sel = delayed(m, sel[low:], ARRAY_READ_STAGES, name="read_group_sel")
         m.d.comb += [
-            host.rdata.eq(ValueArray(cl.host.rdata for cl in flat)[sel_q]),
+            host.rdata.eq(ValueArray(picked)[group_sel] if len(picked) > 1 else picked[0]),
             host.stuck.eq(ValueArray(cl.stuck_map for cl in flat)[host.cluster]),
             self.cluster_changed.eq(Cat(cl.changed for cl in flat)),
         ]

@@ -18,15 +18,17 @@ update). The Sat word is a value word (bit ``pmax - 1``), so a goal's Sat bit is
 
 Timing: ``HarmonicConfig.event_cycles()`` cycles, t = 0 the take cycle. The RAM port's
 address, write strobe and data are registers, staged ``BUS_LATENCY`` times more like the
-control bus; the port's word comes ``HOST_PORT_LATENCY`` cycles after its address (each
-cluster registers its port B output) and is registered again before it is modified: what the
-engine sets in cycle t reaches the RAM in t + 1 + d (d = ``BUS_LATENCY``) and a word read
-comes back in t + 3 + r (r = d + ``HOST_PORT_LATENCY`` - 1). The flag and Sat words are read
-first (set at t = 0, 1), then word w is read (set at 2 + 2w, even) and written (set at
-5 + r + hold + 2w, odd, ``hold`` in 0, 1), so they never meet at the port; ``done`` is high
-when the RAM writes the flag word (w = pmax), in the last cycle. With d = 2 (the bus's
-tree, ``hdl/bus_tree.py``) and ``HOST_PORT_LATENCY`` = 2 (r = 3, hold = 1): 11 + 2 * (pmax + 1)
-cycles; 8 + 2 * (pmax + 1) with d = 1 (r = 2, hold = 0), 3 + 2 * (pmax + 1) before the bus was
+control bus; the port's word comes ``ARRAY_PORT_LATENCY`` cycles after its address (each
+cluster registers its port B output, the array's read multiplexer has a register stage) and
+is registered again before it is modified: what the engine sets in cycle t reaches the RAM
+in t + 1 + d (d = ``BUS_LATENCY``) and a word read comes back in t + 3 + r (r = d +
+``ARRAY_PORT_LATENCY`` - 1). The flag and Sat words are read first (set at t = 0, 1), then
+word w is read (set at 2 + 2w, even) and written (set at 5 + r + hold + 2w, odd, ``hold``
+in 0, 1), so they never meet at the port; ``done`` is high when the RAM writes the flag word
+(w = pmax), in the last cycle. With d = 2 (the bus's tree, ``hdl/bus_tree.py``) and
+``ARRAY_PORT_LATENCY`` = 3 (r = 4, hold = 0): 11 + 2 * (pmax + 1) cycles, as with the
+array port's latency 2 before its read multiplexer was registered (r = 3, hold = 1); 8 + 2 *
+(pmax + 1) with d = 1 and latency 2 (r = 2), 3 + 2 * (pmax + 1) before the bus was
 registered.
 
 Which events are taken, when, and where the run goes afterwards is the control's rule
@@ -40,7 +42,7 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.links import ArrayHostLink
-from hdl.params import HOST_PORT_LATENCY, RAM_WIDTH, HarmonicConfig
+from hdl.params import ARRAY_PORT_LATENCY, RAM_WIDTH, HarmonicConfig
 
 __all__ = ["EventEngine", "EventLayout", "EVENT_CODES"]
 
@@ -174,7 +176,7 @@ class EventEngine(wiring.Component):
         # t, so they never meet at the port; a word read at t_r is back (registered) at
         # t_r + 3 + r, and its write is set at the next odd cycle, `hold` cycles later.
         d = c.BUS_LATENCY
-        r = d + HOST_PORT_LATENCY - 1
+        r = d + ARRAY_PORT_LATENCY - 1
         hold = 2 * (-(-r // 2)) - r
         first_write = 5 + r + hold
         last_write = first_write + 2 * c.pmax  # the flag word (w = pmax)

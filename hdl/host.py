@@ -4,7 +4,7 @@ Bus protocol (all signals synchronous to ``clk``):
 
 - write: ``addr``, ``wdata`` and ``we`` high for one cycle; done at that clock edge;
 - read: ``addr`` and ``re`` high for one cycle; ``rdata`` is valid, with ``rvalid`` high,
-  ``HOST_READ_LATENCY`` = 3 cycles later (every register and RAM word alike); one read may
+  ``HOST_READ_LATENCY`` = 4 cycles later (every register and RAM word alike); one read may
   start every cycle.
 
 Register map (word addresses; ``R`` read, ``W`` write):
@@ -51,7 +51,7 @@ from amaranth.lib.wiring import In, Out
 
 from hdl.control import COUNTER_WIDTHS, MAX_LEVELS
 from hdl.links import ArrayHostLink
-from hdl.params import DECISION_BITS, HOST_PORT_LATENCY, RAM_WIDTH, HarmonicConfig
+from hdl.params import ARRAY_PORT_LATENCY, DECISION_BITS, RAM_WIDTH, HarmonicConfig
 
 __all__ = ["HostBus", "HostInterface", "REGISTERS", "ID_VALUE", "ram_address"]
 
@@ -244,7 +244,7 @@ class HostInterface(wiring.Component):
                         m.d.comb += [self.level_we.eq(1), self.level_index.eq(i),
                                      self.level_value.eq(wd)]
 
-        # -- RAM window (read: HOST_PORT_LATENCY cycles, registered once more below) --------
+        # -- RAM window (read: ARRAY_PORT_LATENCY cycles, registered once more below) -------
         ram = self.ram
         m.d.comb += [
             ram.cluster.eq(bus.addr[c.address_width: aw - 1]),
@@ -291,10 +291,10 @@ class HostInterface(wiring.Component):
         with m.If(bus.re & ~is_ram & (reg == REGISTERS["CYCLES_LO"])):
             m.d.sync += cycles_hi.eq(self.cycles[32:])
 
-        # The RAM port answers HOST_PORT_LATENCY cycles after its address; a register's
+        # The RAM port answers ARRAY_PORT_LATENCY cycles after its address; a register's
         # value is staged as often, so every read takes HOST_READ_LATENCY cycles.
         value_q, re_q, ram_q = value, bus.re, is_ram
-        for i in range(HOST_PORT_LATENCY):
+        for i in range(ARRAY_PORT_LATENCY):
             staged = (Signal(32, name=f"value_q{i}"), Signal(name=f"re_q{i}"),
                       Signal(name=f"ram_q{i}"))
             m.d.sync += [a.eq(b) for a, b in zip(staged, (value_q, re_q, ram_q))]

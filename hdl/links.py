@@ -213,7 +213,7 @@ class ArrayHostLink(wiring.Signature):
     we : Out(1)
         Write strobe (ignored while the array is busy).
     rdata : In(18)
-        Word read at the ``cluster``/``addr`` of ``HOST_PORT_LATENCY`` cycles before.
+        Word read at the ``cluster``/``addr`` of ``ARRAY_PORT_LATENCY`` (3) cycles before.
     stuck : In(18)
         Stuck flags latched by the nodes of ``cluster`` after the last iteration
         (combinational from ``cluster``).

@@ -31,6 +31,8 @@ __all__ = [
     "EVENT_CYCLE_READ",
     "FLAG_OR_FANIN",
     "HOST_PORT_LATENCY",
+    "ARRAY_READ_STAGES",
+    "ARRAY_PORT_LATENCY",
     "HOST_READ_LATENCY",
     "EVENT_CYCLE_DELAY",
     "POSITION_LATENCY",
@@ -73,15 +75,24 @@ EVENT_CYCLE_READ = EVENT_INPUT_STAGES + 1
 #: An ``EVENT`` or ``ROBOT_OBSTACLE`` write in bus cycle w gets the counter of cycle
 #: w + EVENT_CYCLE_DELAY as its ``EVENT_CYCLE`` (the cycle of its first input stage).
 EVENT_CYCLE_DELAY = 1
-#: Cycles from an address on the array's host word port (``hdl/links.py``,
-#: ``ArrayHostLink``) to its word at the port's output: the RAM's address register, then a
-#: register on each cluster's port B output, so that the RAM's clock-to-out (5.8 ns on the
-#: ECP5) does not start the path through the array's read multiplexer.
+#: Cycles from an address on a cluster's port B (``hdl/links.py``, ``HostWordLink``) to its
+#: word: the RAM's address register, then a register on the port's output, so that the
+#: RAM's clock-to-out (5.8 ns on the ECP5) does not start the path through the array's read
+#: multiplexer (the register can be the RAM's own output register).
 HOST_PORT_LATENCY = 2
+#: Register stages of the array's read multiplexer over the clusters' port B registers
+#: (``hdl/array.py``): a first level over groups of clusters, registered, then a level over
+#: the groups. The route from every RAM to one multiplexer was the critical path once the
+#: RAMs' output registers were packed (9.9 ns, 8 ns of it routing).
+ARRAY_READ_STAGES = 1
+#: Cycles from an address on the array's host word port (``hdl/links.py``,
+#: ``ArrayHostLink``) to its word: the cluster's port (``HOST_PORT_LATENCY``), then the read
+#: multiplexer's stages. The event engine and the host read through it.
+ARRAY_PORT_LATENCY = HOST_PORT_LATENCY + ARRAY_READ_STAGES
 #: Cycles from a host bus read to its answer (``hdl/host.py``), every register and RAM word
-#: alike: the RAM port's latency (a register's value is staged as often), then the output
+#: alike: the array port's latency (a register's value is staged as often), then the output
 #: stage.
-HOST_READ_LATENCY = HOST_PORT_LATENCY + 1
+HOST_READ_LATENCY = ARRAY_PORT_LATENCY + 1
 #: A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's selects and
 #: the top's robot-block compare in cycle c + POSITION_LATENCY (``hdl/top.py``: the host's
 #: register, the register after the position module, then the selects' and the compare's
@@ -351,10 +362,10 @@ class HarmonicConfig:
         """Cycles to apply one goal/obstacle event: take it, read the node's flag and Sat
         words, then read-modify-write its ``pmax + 1`` words, two cycles each. A word read is
         back ``3 + r`` cycles after the engine sets its address (``r = BUS_LATENCY +
-        HOST_PORT_LATENCY - 1``) and written at the next odd cycle; the last write reaches
+        ARRAY_PORT_LATENCY - 1``) and written at the next odd cycle; the last write reaches
         the RAM ``1 + BUS_LATENCY`` cycles after it is set (``hdl/events.py``)."""
         d = self.BUS_LATENCY
-        r = d + HOST_PORT_LATENCY - 1
+        r = d + ARRAY_PORT_LATENCY - 1
         return 5 + d + 2 * (-(-r // 2)) + 2 * self.words_per_block
 
     # -- reporting ------------------------------------------------------------------------

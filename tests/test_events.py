@@ -1,7 +1,7 @@
 """The event engine on its own: every command on every kind of node, against a block RAM.
 
 The engine drives one 1024 x 18 RAM as the array's host word port would (read data
-``HOST_PORT_LATENCY`` cycles late); the test checks the node's words after the event, that no other node's bit moved, and
+``ARRAY_PORT_LATENCY`` cycles late); the test checks the node's words after the event, that no other node's bit moved, and
 the cycles against ``HarmonicConfig.event_cycles()``.
 """
 
@@ -13,7 +13,7 @@ from amaranth.lib import memory
 from amaranth.sim import Simulator
 
 from hdl.events import EVENT_CODES, EventEngine, EventLayout
-from hdl.params import HOST_PORT_LATENCY, RAM_DEPTH, RAM_WIDTH, HarmonicConfig
+from hdl.params import ARRAY_PORT_LATENCY, RAM_DEPTH, RAM_WIDTH, HarmonicConfig
 
 CONFIG = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(1, 2), pmax=12,
                         schedule=(6, 12), iters=3)
@@ -22,7 +22,8 @@ BLOCK, BIT, P = 1, 7, 6
 
 class EngineAndRam(Elaboratable):
     """The engine with one cluster RAM on its word port, whose output is registered
-    ``HOST_PORT_LATENCY - 1`` times as a cluster's port B is."""
+    ``ARRAY_PORT_LATENCY - 1`` times, as the cluster's port B and the array's read
+    multiplexer are."""
 
     def __init__(self, config, init):
         self.engine = EventEngine(config)
@@ -38,7 +39,7 @@ class EngineAndRam(Elaboratable):
         m.d.comb += [rd.addr.eq(engine.ram.addr), wr.addr.eq(engine.ram.addr),
                      wr.data.eq(engine.ram.wdata), wr.en.eq(engine.ram.we)]
         data = rd.data
-        for i in range(HOST_PORT_LATENCY - 1):
+        for i in range(ARRAY_PORT_LATENCY - 1):
             later = Signal.like(data, name=f"rdata_q{i}")
             m.d.sync += later.eq(data)
             data = later
