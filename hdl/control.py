@@ -353,6 +353,17 @@ class Control(wiring.Component):
                     # bit 0 of the pass, a cycle ahead (the nodes' send register)
                     node.bit.eq(send & last)]
 
+        # "The state is HELD_RAISE / HELD_LOWER" as registers, set with the next state: they
+        # read the held FIFOs and choose the engine's event, so no state decode runs into the
+        # held FIFO's flags (FSM state -> r_en -> w_rdy was a critical path at 8.1 ns).
+        in_held = {"RAISE": Signal(name="in_held_raise"), "LOWER": Signal(name="in_held_lower")}
+        m.d.sync += [flag.eq(0) for flag in in_held.values()]
+
+        def goto_held(kind):
+            """Next state HELD_<kind>."""
+            m.d.sync += in_held[kind].eq(1)
+            m.next = f"HELD_{kind}"
+
         with m.FSM(name="control") as fsm:
             # -- start: counters to zero, clear pass --------------------------------------
             with m.State("IDLE"):
@@ -461,9 +472,9 @@ class Control(wiring.Component):
                 with m.Else():
                     m.d.sync += stuck_any.eq(stuck_now)
                     with m.If(held_raise.r_rdy):
-                        m.next = "HELD_RAISE"
+                        goto_held("RAISE")
                     with m.Elif(held_lower.r_rdy):
-                        m.next = "HELD_LOWER"
+                        goto_held("LOWER")
                     with m.Elif(~stuck_now):
                         m.d.sync += status.eq(STATUS["complete"])
                         m.next = "DONE"
@@ -486,7 +497,8 @@ class Control(wiring.Component):
             for kind, source, rising_after in (("RAISE", held_raise, 1),
                                                ("LOWER", held_lower, 0)):
                 with m.State(f"HELD_{kind}"):
-                    m.d.comb += [counting.eq(1)] + take(source)
+                    # The take: `source.r_en` is `in_held[kind]`, below.
+                    m.d.comb += [counting.eq(1), engine.take.eq(1)]
                     m.d.sync += taken()
                     if not rising_after:
                         m.d.sync += tainted.eq(1)
@@ -494,7 +506,7 @@ class Control(wiring.Component):
                 with m.State(f"APPLY_HELD_{kind}"):
                     m.d.comb += counting.eq(1)
                     with m.If(engine.done & source.r_rdy):
-                        m.next = f"HELD_{kind}"
+                        goto_held(kind)
                     with m.Elif(engine.done):
                         # All held events of this kind applied: sweep up (or down) again.
                         m.d.sync += start_sweep() + [rising.eq(rising_after)]
@@ -545,9 +557,10 @@ class Control(wiring.Component):
         m.d.comb += self.stopped.eq(fsm.ongoing("IDLE") | fsm.ongoing("DONE"))
         # The engine's event: the head of the FIFO its state takes from, by the state alone
         # (the engine samples it in every idle cycle; the take only starts it).
-        with m.If(fsm.ongoing("HELD_RAISE")):
+        m.d.comb += [held_raise.r_en.eq(in_held["RAISE"]), held_lower.r_en.eq(in_held["LOWER"])]
+        with m.If(in_held["RAISE"]):
             m.d.comb += engine.event.eq(held_raise.r_data)
-        with m.Elif(fsm.ongoing("HELD_LOWER")):
+        with m.Elif(in_held["LOWER"]):
             m.d.comb += engine.event.eq(held_lower.r_data)
         with m.Else():
             m.d.comb += engine.event.eq(incoming.r_data)

@@ -193,6 +193,23 @@ class EventEngine(wiring.Component):
         busy = Signal()
         rnext = Signal(c.address_width)          # next word to read
         wnext = Signal(c.address_width)          # next word to write
+        # The schedule's phases as registers, each set a cycle ahead (decoding `t` in front
+        # of the address multiplexer was the critical path at 7.4 ns): `at_sat` and `at_base`
+        # in t = 1, 2, `writes` from the first write to the last, `at_flag_bit` and
+        # `at_sat_bit` when the flag and Sat words are back, `done` in the last cycle.
+        at_sat, at_base, writes = Signal(), Signal(), Signal()
+        at_flag_bit, at_sat_bit, done = Signal(), Signal(), Signal()
+        m.d.sync += [
+            at_sat.eq(~busy & self.take),
+            at_base.eq(at_sat),
+            at_flag_bit.eq(busy & (t == 2 + r)),
+            at_sat_bit.eq(at_flag_bit),
+            done.eq(busy & (t == last - 1)),
+        ]
+        with m.If(busy & (t == first_write - 1)):
+            m.d.sync += writes.eq(1)
+        with m.Elif(t == last_write):
+            m.d.sync += writes.eq(0)
         m.d.sync += we.eq(0)
         with m.If(~busy):
             # The event and its first address load in every idle cycle, not only at a take:
@@ -203,28 +220,24 @@ class EventEngine(wiring.Component):
                 m.d.sync += [busy.eq(1), t.eq(1)]
         with m.Else():
             m.d.sync += t.eq(t + 1)
-            with m.If(t == 1):                   # the Sat word next
+            with m.If(at_sat):                   # the Sat word next
                 m.d.sync += addr.eq(ev.top - (c.flag_address - c.sat_address))
-            with m.Elif(t == 2):                 # then word 0
+            with m.Elif(at_base):                # then word 0
                 base = ev.top - c.flag_address
                 m.d.sync += [addr.eq(base), rnext.eq(base + 1), wnext.eq(base), word.eq(0)]
             with m.Elif(~t[0]):                  # even t >= 4: read the next word
                 m.d.sync += [addr.eq(rnext), rnext.eq(rnext + 1)]
-            with m.Elif((t >= first_write) & (t <= last_write)):
+            with m.Elif(writes):
                 # Odd t: write word `word`. Exactly pmax + 1 writes: one more would put the
                 # node's pattern into word 0 of the next block (the seed-6 miscount).
                 m.d.sync += [addr.eq(wnext), wnext.eq(wnext + 1), we.eq(1),
                              wdata.eq(new_word), word.eq(word + 1)]
-            with m.If(t == 3 + r):               # the flag word's bit is back
+            with m.If(at_flag_bit):              # the flag word's bit is back
                 m.d.sync += const.eq(node_bit)
-            with m.If(t == 4 + r):               # the Sat word's bit
+            with m.If(at_sat_bit):               # the Sat word's bit
                 m.d.sync += sat.eq(node_bit)
-            with m.If(t == last):
+            with m.If(done):
                 m.d.sync += busy.eq(0)
-        # `done` as a register, set a cycle ahead: it enters the control's next-state logic
-        # (the comparison of `t` there was a critical path at 8.0 ns).
-        done = Signal()
-        m.d.sync += done.eq(busy & (t == last - 1))
         m.d.comb += [
             self.busy.eq(busy),
             self.done.eq(done),
