@@ -121,16 +121,50 @@ def synth_modules(verilog_path, top: str, *, timeout: float | None = 1800) -> di
             lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if "ERROR" in ln]
             raise SynthError(f"Yosys failed on {src}: "
                              f"{lines[-1] if lines else 'exit status ' + str(proc.returncode)}")
-        report = json.loads(stat.read_text())
+        report = _read_stat(stat.read_text())
 
     def plain(cells):
         return {k[1:] if k.startswith("\\") else k: v for k, v in cells.items()}
 
     modules = {name[1:] if name.startswith("\\") else name: plain(m.get("num_cells_by_type", {}))
                for name, m in report["modules"].items()}
-    design = report.get("design") or report["modules"][f"\\{top}"]
-    return {"modules": modules, "design": plain(design.get("num_cells_by_type", {})),
-            "seconds": round(seconds, 1)}
+    if report.get("design"):
+        design = plain(report["design"].get("num_cells_by_type", {}))
+    else:
+        design = _flatten_counts(modules, top)
+    return {"modules": modules, "design": design, "seconds": round(seconds, 1)}
+
+
+def _read_stat(text: str) -> dict:
+    """The ``stat -json`` report. Yosys 0.23 (Debian's) writes the ``design`` part of a
+    hierarchical design as text inside the JSON; then only ``modules`` is read (the totals
+    are added up from them)."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        end = text.find('\n   },\n', text.find('"modules"'))
+        if end < 0:
+            raise SynthError("Yosys wrote a stat report that is not JSON") from None
+        try:
+            return json.loads(text[:end] + "\n   }\n}")
+        except json.JSONDecodeError:
+            raise SynthError("Yosys wrote a stat report that is not JSON") from None
+
+
+def _flatten_counts(modules: dict, top: str) -> dict:
+    """Cells of ``top`` with every instance of a module of the design replaced by its cells."""
+    memo: dict = {}
+
+    def cells(name):
+        if name not in memo:
+            out: dict = {}
+            for kind, n in modules[name].items():
+                for leaf, k in (cells(kind).items() if kind in modules else [(kind, 1)]):
+                    out[leaf] = out.get(leaf, 0) + n * k
+            memo[name] = out
+        return memo[name]
+
+    return cells(top)
 
 
 def synth_xc4v(verilog_path, top: str, *, timeout: float | None = 1800) -> dict:

@@ -94,14 +94,24 @@ class TimingError(RuntimeError):
 def find_tool(tool: str) -> list[str]:
     """Command that runs ``tool`` (``"yosys"``, ``"nextpnr-ecp5"``, ...).
 
-    The YoWASP package next to this Python (the venv's ``bin/``) first, then on ``PATH``, then
-    a native binary on ``PATH``.
+    The environment variable ``HARMONIC_<TOOL>`` (``HARMONIC_YOSYS``, ``HARMONIC_NEXTPNR_ECP5``)
+    names the binary if it is set; otherwise the YoWASP package next to this Python (the
+    venv's ``bin/``) first, then on ``PATH``, then a native binary on ``PATH``. A native
+    Yosys has no 4 GiB memory limit and runs faster than the WebAssembly one.
 
     Raises
     ------
     ToolNotFoundError
-        Neither is installed; the message says what to install.
+        Neither is installed, or ``HARMONIC_<TOOL>`` names no program; the message says what
+        to install.
     """
+    variable = "HARMONIC_" + tool.upper().replace("-", "_")
+    chosen = os.environ.get(variable)
+    if chosen:
+        found = shutil.which(chosen)
+        if not found:
+            raise ToolNotFoundError(f"{variable}={chosen}: no such program")
+        return [found]
     bindir = Path(sys.executable).parent
     for name in (f"yowasp-{tool}", tool):
         local = bindir / name

@@ -178,3 +178,40 @@ def test_default_design_area(tmp_path):
     assert report["per_cluster"]["ramb16"] == 1 and report["clusters"] == config.n_clusters
     assert report["total"]["lut4"] <= DESIGN_LUT4
     assert report["total"]["ramb16"] <= DESIGN_RAMB16
+
+
+# What Debian's Yosys 0.23 writes for a hierarchy: the "design" part as text inside the JSON.
+STAT_0_23 = """{
+   "creator": "Yosys 0.23 (git sha1 7ce5011c24b)",
+   "invocation": "stat -json ",
+   "modules": {
+      "\\\\node": {
+         "num_cells":         3,
+         "num_cells_by_type": {
+            "FDRE": 1,
+            "LUT4": 2
+         }
+      },
+      "\\\\cluster": {
+         "num_cells":         3,
+         "num_cells_by_type": {
+            "LUT3": 1,
+            "RAMB16": 1,
+            "node": 18
+         }
+      }
+   },
+       cluster.node_0_0      1
+       cluster.node_0_1      1
+}
+"""
+
+
+def test_stat_of_yosys_0_23_is_read_and_totals_added_up():
+    report = synth._read_stat(STAT_0_23)
+    assert "design" not in report
+    modules = {name.lstrip("\\"): m["num_cells_by_type"] for name, m in report["modules"].items()}
+    assert synth._flatten_counts(modules, "cluster") == {"LUT3": 1, "RAMB16": 1, "FDRE": 18,
+                                                         "LUT4": 36}
+    with pytest.raises(synth.SynthError, match="not JSON"):
+        synth._read_stat("not a report")

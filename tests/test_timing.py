@@ -142,3 +142,15 @@ def test_whole_design_small_one_seed(tmp_path):
     assert results["small"]["utilization"]["DP16KD"]["used"] >= (
         timing.DESIGN_SIZES["small"].n_clusters + border_rams(timing.DESIGN_SIZES["small"]))
     assert "| small |" in timing.design_table(results)
+
+
+def test_tool_override_names_the_binary(monkeypatch, tmp_path):
+    # HARMONIC_<TOOL> wins over the YoWASP package; a name that is no program is an error.
+    fake = tmp_path / "my-yosys"
+    fake.write_text("#!/bin/sh\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("HARMONIC_YOSYS", str(fake))
+    assert find_tool("yosys") == [str(fake)]
+    monkeypatch.setenv("HARMONIC_NEXTPNR_ECP5", str(tmp_path / "missing"))
+    with pytest.raises(ToolNotFoundError, match="HARMONIC_NEXTPNR_ECP5"):
+        find_tool("nextpnr-ecp5")
