@@ -249,9 +249,14 @@ class Control(wiring.Component):
         # (the RAM's address and output registers), in the pass before or at block entry.
         k_restart = Signal.like(k, init=c.pmax + 2 - c.READ_LATENCY)
         # A clear pass runs WRITE_STAGES cycles past its last write (hdl/params.py).
+        # The nodes send bit k + 1 while k + 1 < p, i.e. k < p - 1: a register too (p changes
+        # at a level, at least a block entry before a pass), so that no adder runs in front
+        # of the comparison into the bus's `bit` (a critical path at 7.3 ns).
+        k_sends = Signal.like(k, init=c.schedule[0] - 1)
         m.d.sync += [pass_p.eq(Mux(clearing, c.pmax, p)),
                      k_last.eq(pass_p + 1 + Mux(clearing, c.WRITE_STAGES, 0)),
-                     k_restart.eq(pass_p + 2 - c.READ_LATENCY)]
+                     k_restart.eq(pass_p + 2 - c.READ_LATENCY),
+                     k_sends.eq(p - 1)]
 
         m.d.comb += [
             bus.base.eq(base),
@@ -417,7 +422,7 @@ class Control(wiring.Component):
                 m.d.comb += [
                     # The nodes send bit k + 1 next cycle (their send register); after
                     # the pass's last cycle comes the next iteration's bit 0.
-                    node.bit.eq(((k + 1 < p) | (k == k_last)) & ~clearing),
+                    node.bit.eq(((k < k_sends) | (k == k_last)) & ~clearing),
                     node.first.eq(k == 0),
                     # Not in a clear pass's extra cycles, nor in the decision cycle of a
                     # pass that is cut there (a stable block's write, a no-op): its
@@ -543,7 +548,7 @@ class Control(wiring.Component):
                     m.d.comb += entry_strobes(i, 1)
                     m.next = f"READ_E{i + 1}" if i + 1 < c.BLOCK_ENTER_CYCLES else "READ_PASS"
             with m.State("READ_PASS"):
-                m.d.comb += [node.bit.eq(k + 1 < p), node.first.eq(k == 0),
+                m.d.comb += [node.bit.eq(k < k_sends), node.first.eq(k == 0),
                              pass_start.eq(k == 0)]
                 with m.If(k == k_last):
                     m.d.sync += [k.eq(0), reading.eq(0)]
@@ -554,6 +559,11 @@ class Control(wiring.Component):
                 m.next = "DONE"
                 with m.If(status == STATUS["idle"]):
                     m.next = "IDLE"
+        # One flip-flop per state: every strobe, take and FIFO read starts at a state's own
+        # register, not at a decode of the 5-bit state (all three critical paths of the
+        # 12x18 design at 130-138 MHz started there). XST extracts FSMs one-hot by default;
+        # Yosys re-encodes on this attribute (the sync domain's reset sets the first state).
+        fsm.state.attrs["fsm_encoding"] = "one-hot"
         m.d.comb += self.stopped.eq(fsm.ongoing("IDLE") | fsm.ongoing("DONE"))
         # The engine's event: the head of the FIFO its state takes from, by the state alone
         # (the engine samples it in every idle cycle; the take only starts it).
