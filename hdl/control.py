@@ -561,8 +561,9 @@ class Control(wiring.Component):
                     m.next = "IDLE"
         # One flip-flop per state: every strobe, take and FIFO read starts at a state's own
         # register, not at a decode of the 5-bit state (all three critical paths of the
-        # 12x18 design at 130-138 MHz started there). XST extracts FSMs one-hot by default;
-        # Yosys re-encodes on this attribute (the sync domain's reset sets the first state).
+        # 12x18 design at 130-138 MHz started there). Yosys re-encodes on this attribute (the
+        # sync domain's reset sets the first state); the ISE netlist has no attributes, its
+        # XST script asks for one-hot FSMs (gen/ise.py).
         fsm.state.attrs["fsm_encoding"] = "one-hot"
         m.d.comb += self.stopped.eq(fsm.ongoing("IDLE") | fsm.ongoing("DONE"))
         # The engine's event: the head of the FIFO its state takes from, by the state alone

@@ -101,6 +101,7 @@ def test_prj_and_xst(project):
     assert not any("use_new_parser" in line for line in xst)
     # The bus tree's copies must stay copies (hdl/bus_tree.py).
     assert "-equivalent_register_removal NO" in xst
+    assert "-fsm_encoding One-Hot" in xst      # the netlist has no attribute to say it
 
 
 def test_build_script(project):
