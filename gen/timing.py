@@ -59,11 +59,12 @@ FAMILIES = {
 
 
 #: Whole-design sizes of ``make timing`` (issue 9, item 5). ``small`` is the array the cocotb
-#: benches run; ``large`` is the largest array of 3x6 clusters, 2x2 blocks at pmax 64, whose
-#: RAMs and LUT4 fit the LFE5U-85F (208 DP16KD, 83,640 LUT4): 10x12 = 120 cluster RAMs plus 16
-#: border RAMs, and about 570 LUT4 per cluster on ECP5 leave a fifth of the LUT4 free for
-#: nextpnr to route. ``medium`` is the largest array that the PyPI nextpnr has routed here
-#: (the ULX3S board's default, ``docs/board.md``; 36x54 and 30x36 did not route).
+#: benches run; ``large`` is an array of 3x6 clusters, 2x2 blocks at pmax 64, whose RAMs and
+#: LUT4 fit the LFE5U-85F (208 DP16KD, 83,640 LUT4): 10x12 = 120 clusters, 132 DP16KD, 40,873
+#: LUT4 and 31,300 FF in nextpnr's count (December 2026), so the RAMs, not the LUT4, bound a
+#: larger array. ``medium`` is the largest array that the PyPI nextpnr has routed here (the
+#: ULX3S board's default, ``docs/board.md``; 36x54 and 30x36 did not route; nextpnr's placer
+#: took 2 to 7 minutes an iteration on ``large`` on a shared 2-core machine).
 DESIGN_SIZES = {
     "small": HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=64),
     "medium": HarmonicConfig(array=(24, 36), blocks=(2, 2), pmax=64),
