@@ -159,9 +159,12 @@ class ArrayDatapath(wiring.Component):
                 cl.host.we.eq(host.we & (host.cluster == k)),
             ]
         # The clusters' words are HOST_PORT_LATENCY cycles late. The read multiplexer has
-        # ARRAY_READ_STAGES = 1 register: groups of `2**low` clusters in raster order (a row
-        # of clusters, placed together), each multiplexed into a register near its RAMs, then
-        # the groups into the port. Each select is the cluster index as late as its data.
+        # ARRAY_READ_STAGES = 1 register: groups of `2**low` clusters consecutive in raster
+        # order (neighbours), each multiplexed into a register that can sit near their RAMs,
+        # then the groups into the port. Each select is the cluster index as late as its data.
+        if ARRAY_READ_STAGES != 1:
+            raise ValueError(f"the array's read multiplexer has one register stage, not "
+                             f"ARRAY_READ_STAGES = {ARRAY_READ_STAGES}")
         sel = delayed(m, host.cluster, HOST_PORT_LATENCY, name="read_sel")
         low = (len(flat) - 1).bit_length() // 2
         groups = [flat[g:g + (1 << low)] for g in range(0, len(flat), 1 << low)]

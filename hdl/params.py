@@ -83,7 +83,8 @@ HOST_PORT_LATENCY = 2
 #: Register stages of the array's read multiplexer over the clusters' port B registers
 #: (``hdl/array.py``): a first level over groups of clusters, registered, then a level over
 #: the groups. The route from every RAM to one multiplexer was the critical path once the
-#: RAMs' output registers were packed (9.9 ns, 8 ns of it routing).
+#: RAMs' output registers were packed (9.9 ns, 8 ns of it routing). The multiplexer is built
+#: for exactly 1.
 ARRAY_READ_STAGES = 1
 #: Cycles from an address on the array's host word port (``hdl/links.py``,
 #: ``ArrayHostLink``) to its word: the cluster's port (``HOST_PORT_LATENCY``), then the read
