@@ -157,7 +157,8 @@ def area_report(verilog_path, top: str = "top", *, config=None, timeout=None) ->
     att = attribute(res["modules"], top)
     total = count_cells(att["total"])
     design = count_cells(res["design"])
-    if total["lut4"] != design["lut4"] or total["ff"] != design["ff"]:
+    if res["design_from_yosys"] and (total["lut4"] != design["lut4"]
+                                     or total["ff"] != design["ff"]):
         raise SynthError(f"the units add up to {total['lut4']} LUT4 / {total['ff']} FF, Yosys "
                          f"counts {design['lut4']} / {design['ff']}: a module is not attributed")
     rows = []

@@ -97,7 +97,8 @@ def synth_modules(verilog_path, top: str, *, timeout: float | None = 1800) -> di
     dict
         ``modules``: module name to ``{cell type: number}``, where a cell type that is itself a
         module of the design counts instances of it; ``design``: the cell types of the whole
-        hierarchy as Yosys adds them up; ``seconds``.
+        hierarchy as Yosys adds them up (added up here from the modules when Yosys wrote no
+        total: ``design_from_yosys`` False); ``seconds``.
     """
     src = Path(verilog_path).resolve()
     if not src.is_file():
@@ -128,11 +129,15 @@ def synth_modules(verilog_path, top: str, *, timeout: float | None = 1800) -> di
 
     modules = {name[1:] if name.startswith("\\") else name: plain(m.get("num_cells_by_type", {}))
                for name, m in report["modules"].items()}
-    if report.get("design"):
+    # Yosys' own total when it wrote one; else (Yosys 0.23) the modules' cells added up, which
+    # gen.area then cannot check its attribution against.
+    from_yosys = bool(report.get("design"))
+    if from_yosys:
         design = plain(report["design"].get("num_cells_by_type", {}))
     else:
         design = _flatten_counts(modules, top)
-    return {"modules": modules, "design": design, "seconds": round(seconds, 1)}
+    return {"modules": modules, "design": design, "design_from_yosys": from_yosys,
+            "seconds": round(seconds, 1)}
 
 
 def _read_stat(text: str) -> dict:
