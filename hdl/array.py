@@ -20,7 +20,7 @@ from amaranth.hdl import Cat, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.bus_tree import BusStage, delayed
+from hdl.bus_tree import BusStage, delayed, fan_out, tree_fanout, tree_levels
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
@@ -52,8 +52,9 @@ class ArrayDatapath(wiring.Component):
         The control's bus; every cluster takes it through a :class:`~hdl.bus_tree.BusStage`
         of its own, so the clusters see it ``config.BUS_TREE_STAGES`` cycles later.
     host : In(ArrayHostLink)
-        Word access to the RAM of cluster ``host.cluster``; ``host.we`` must only be high
-        while the control is stopped (:class:`Array` and the top gate it).
+        Word access to the RAM of cluster ``host.cluster``, through a tree of copies like the
+        bus's (``BUS_TREE_STAGES`` cycles); ``host.we`` must only be high while the clusters'
+        port B is free (:class:`Array` and the top gate it).
     changed : Out(1)
         OR of all changed flags (the paper's Early), through a pipelined OR tree: what the
         nodes held ``config.flag_latency`` cycles before.
@@ -113,12 +114,22 @@ class ArrayDatapath(wiring.Component):
                 if self.cluster_module is not None:
                     cluster = ClusterInstance(cluster, self.cluster_module)
                 m.submodules[f"cluster_{i}_{j}"] = cluster
-        # The bus's tree: one copy of its registers per cluster (hdl/bus_tree.py).
-        for i in range(gr):
-            for j in range(gc):
-                m.submodules[f"bus_stage_{i}_{j}"] = stage = BusStage(self.config)
-                wiring.connect(m, wiring.flipped(self.ctrl), stage.i)
-                wiring.connect(m, stage.o, self.clusters[i][j].ctrl)
+        # The bus's tree (hdl/bus_tree.py): BUS_TREE_STAGES levels of one-register copies,
+        # the last one copy per cluster (raster order), each fed by its parent copy.
+        stages = self.config.BUS_TREE_STAGES
+        g = tree_fanout(len(flat), stages)
+        level = [wiring.flipped(self.ctrl)]
+        for depth, count in enumerate(tree_levels(len(flat), stages), start=1):
+            copies = []
+            for q in range(count):
+                name = (f"bus_stage_{q // gc}_{q % gc}" if depth == stages
+                        else f"bus_stage_l{depth}_{q}")
+                m.submodules[name] = stage = BusStage(self.config, stages=1)
+                wiring.connect(m, level[q // g], stage.i)
+                copies.append(stage.o)
+            level = copies
+        for k, cl_k in enumerate(flat):
+            wiring.connect(m, level[k] if stages else wiring.flipped(self.ctrl), cl_k.ctrl)
 
         # Neighbouring clusters see each other's edge nodes; the array's outer edges see the
         # border nodes (0 = obstacle when nothing drives them, as in a one-block array).
@@ -151,21 +162,26 @@ class ArrayDatapath(wiring.Component):
             self.bits.eq(Cat(node_bit("bits", y, x) for y in range(R) for x in range(C))),
         ]
 
-        # -- Host word access: address and data to all, write strobe and read mux by index --
-        for k, cl in enumerate(flat):
-            m.d.comb += [
-                cl.host.addr.eq(host.addr),
-                cl.host.wdata.eq(host.wdata),
-                cl.host.we.eq(host.we & (host.cluster == k)),
-            ]
-        # The clusters' words are HOST_PORT_LATENCY cycles late. The read multiplexer has
-        # ARRAY_READ_STAGES = 1 register: groups of `2**low` clusters consecutive in raster
-        # order (neighbours), each multiplexed into a register that can sit near their RAMs,
-        # then the groups into the port. Each select is the cluster index as late as its data.
+        # -- Host word access: through a tree like the bus's, then the read multiplexer ------
+        # Address and data reach every cluster through copies (BUS_TREE_STAGES registers,
+        # hdl/bus_tree.py), the write strobe too, decoded for its cluster by the last copy:
+        # one register drove every RAM's write data at 48 clusters (13 ns of routing).
+        addrs = fan_out(m, host.addr, len(flat), name="host_addr", stages=stages)
+        wdatas = fan_out(m, host.wdata, len(flat), name="host_wdata", stages=stages)
+        wes = fan_out(m, Cat(host.we, host.cluster), len(flat), name="host_we", stages=stages,
+                      leaf=lambda k, up: up[0] & (up[1:] == k))
+        for k, cl_k in enumerate(flat):
+            m.d.comb += [cl_k.host.addr.eq(addrs[k]), cl_k.host.wdata.eq(wdatas[k]),
+                         cl_k.host.we.eq(wes[k])]
+        # The clusters' words are BUS_TREE_STAGES + HOST_PORT_LATENCY cycles late. The read
+        # multiplexer has ARRAY_READ_STAGES = 1 register: groups of `2**low` clusters
+        # consecutive in raster order (neighbours), each multiplexed into a register that can
+        # sit near their RAMs, then the groups into the port. Each select is the cluster index
+        # as late as its data.
         if ARRAY_READ_STAGES != 1:
             raise ValueError(f"the array's read multiplexer has one register stage, not "
                              f"ARRAY_READ_STAGES = {ARRAY_READ_STAGES}")
-        sel = delayed(m, host.cluster, HOST_PORT_LATENCY, name="read_sel")
+        sel = delayed(m, host.cluster, stages + HOST_PORT_LATENCY, name="read_sel")
         low = (len(flat) - 1).bit_length() // 2
         groups = [flat[g:g + (1 << low)] for g in range(0, len(flat), 1 << low)]
         picked = []
@@ -277,9 +293,12 @@ class Array(wiring.Component):
         m.submodules.control = ctl = self.control
         wiring.connect(m, ctl.bus, dp.ctrl)
         host = self.host
-        # The clusters run BUS_TREE_STAGES cycles behind the control's bus: the RAMs are the
-        # host's (and the run is done) that much after the control stops.
+        # The clusters run BUS_TREE_STAGES cycles behind the control's bus: the run is done
+        # that much after the control stops. The host's port goes through a tree as deep, so
+        # its writes may pass a cycle after the control stops (they land after the run's last
+        # access) and until the cycle it starts (they land before the run's first).
         drained = delayed(m, ctl.stopped, self.config.BUS_TREE_STAGES, name="drained", init=1)
+        port_free = delayed(m, ctl.stopped, 1, name="port_free", init=1)
         m.d.comb += [
             ctl.changed.eq(dp.changed),
             ctl.stuck.eq(dp.stuck),
@@ -308,7 +327,7 @@ class Array(wiring.Component):
             dp.host.cluster.eq(host.cluster),
             dp.host.addr.eq(host.addr),
             dp.host.wdata.eq(host.wdata),
-            dp.host.we.eq(host.we & drained),
+            dp.host.we.eq(host.we & port_free),
             host.rdata.eq(dp.host.rdata),
             host.stuck.eq(dp.host.stuck),
         ]

@@ -1,13 +1,20 @@
-"""The control bus's register tree: a copy of the bus's registers next to every unit it feeds.
+"""The register tree of the control bus and of the array's host word port.
 
 The control registers its bus once (:class:`hdl.control.Control`), but one register cannot
 drive every node and RAM of the array at speed: with one net per strobe across the chip, the
 ``bit`` strobe's route alone was 7.8 ns of the 9.8 ns critical path at 12x18 (nextpnr-ecp5).
 So every cluster, the border nodes and the decision window take the bus through a
-:class:`BusStage` of their own, ``HarmonicConfig.BUS_TREE_STAGES`` registers deep: the
-control's register then drives one flip-flop per unit, and each unit's copy drives only that
-unit's nodes and RAM. Every unit sees the same strobes, ``BUS_TREE_STAGES`` cycles later
-(``BUS_LATENCY = 1 + BUS_TREE_STAGES`` from the FSM, which the cycle model counts).
+:class:`BusStage` of their own, ``BUS_TREE_STAGES`` registers deep: the control's register
+then drives one flip-flop per unit, and each unit's copy drives only that unit's nodes and
+RAM. Every unit sees the same strobes, ``BUS_TREE_STAGES`` cycles later (``BUS_LATENCY = 1 +
+BUS_TREE_STAGES`` from the FSM, which the cycle model counts). The array's host word port
+(address, write data, write strobe: the event engine's and the host's accesses) goes through
+a tree of the same depth (:func:`fan_out`): at 48 clusters its write data was one net from
+the owner multiplexer to every RAM, 13 ns of routing.
+
+With ``BUS_TREE_STAGES > 1`` the copies form a tree over the clusters in raster order
+(:func:`tree_fanout`): each register of a level feeds at most ``g`` of the next, and the
+last level has one copy per cluster.
 
 The copies are equal, and synthesis tools merge equal flip-flops (Yosys ``opt_merge``, XST's
 equivalent register removal), which would rebuild the one chip-wide net. They carry
@@ -24,7 +31,8 @@ from amaranth.lib.wiring import In, Out
 from hdl.links import ControlBus
 from hdl.params import HarmonicConfig
 
-__all__ = ["REPLICA_ATTRS", "COUNTER_INPUTS", "delayed", "BusStage"]
+__all__ = ["REPLICA_ATTRS", "COUNTER_INPUTS", "delayed", "tree_fanout", "tree_levels", "fan_out",
+           "BusStage"]
 
 #: Attribute of the registers that must not be merged with their equal copies. XST honours
 #: it on a Verilog ``reg``; gen's Yosys scripts select the flip-flops it marks.
@@ -72,26 +80,102 @@ def delayed(m: Module, value, stages: int, *, name: str, replica: bool = False, 
     return value
 
 
+def tree_fanout(leaves: int, stages: int) -> int:
+    """Copies one register of a ``stages``-level tree over ``leaves`` copies feeds: the
+    smallest ``g`` with ``g ** stages >= leaves`` (1 for ``stages = 0``)."""
+    if not isinstance(leaves, int) or leaves < 1:
+        raise ValueError(f"leaves must be a positive integer, not {leaves!r}")
+    if not isinstance(stages, int) or stages < 0:
+        raise ValueError(f"stages must be a non-negative integer, not {stages!r}")
+    if stages == 0:
+        return 1
+    g = max(1, round(leaves ** (1 / stages)))
+    while g ** stages < leaves:
+        g += 1
+    while g > 1 and (g - 1) ** stages >= leaves:
+        g -= 1
+    return g
+
+
+def tree_levels(leaves: int, stages: int) -> list[int]:
+    """Copies at each level of the tree, root's children first, ``leaves`` last. Copy ``q``
+    of a level is fed by copy ``q // tree_fanout(leaves, stages)`` of the level before."""
+    g = tree_fanout(leaves, stages)
+    return [-(-leaves // g ** (stages - j)) for j in range(1, stages + 1)]
+
+
+def fan_out(m: Module, value, leaves: int, *, name: str, stages: int,
+            leaf=None, replica: bool = True) -> list:
+    """``leaves`` copies of ``value``, each ``stages`` registers of ``m`` later, through a tree.
+
+    Parameters
+    ----------
+    m : Module
+        Gets the registers, named ``{name}_l{level}_{copy}``.
+    value : Value
+        What to copy.
+    leaves : int
+        Number of copies at the last level (e.g. one per cluster, raster order).
+    stages : int
+        Depth of the tree (:func:`tree_levels`); 0 returns ``value`` for every leaf.
+    leaf : callable, optional
+        ``leaf(k, parent)``: what leaf ``k``'s register takes from its parent copy (default
+        the parent itself), e.g. a write strobe decoded for one cluster. Its shape is the
+        leaf register's.
+    replica : bool
+        Mark the registers with :data:`REPLICA_ATTRS` (copies that must stay copies).
+
+    Returns
+    -------
+    list of Value
+        Leaf ``k``'s copy at index ``k``.
+    """
+    if stages == 0:
+        return [value if leaf is None else leaf(k, value) for k in range(leaves)]
+    g = tree_fanout(leaves, stages)
+    level = [value]
+    counts = tree_levels(leaves, stages)
+    for j, count in enumerate(counts, start=1):
+        regs = []
+        for q in range(count):
+            parent = level[q // g]
+            src = leaf(q, parent) if (leaf is not None and j == stages) else parent
+            reg = Signal.like(src, name=f"{name}_l{j}_{q}",
+                              attrs=dict(REPLICA_ATTRS) if replica else {})
+            m.d.sync += reg.eq(src)
+            regs.append(reg)
+        level = regs
+    return level
+
+
 class BusStage(wiring.Component):
     """One unit's copy of the control bus, ``config.BUS_TREE_STAGES`` cycles later.
 
     Parameters
     ----------
     config : HarmonicConfig
+    stages : int, optional
+        Registers of this copy (default ``config.BUS_TREE_STAGES``: a unit that takes the
+        whole tree's delay in one chain; 1 for one level of the array's tree).
 
     Members
     -------
     i : In(ControlBus)
-        The bus as the control drives it.
+        The bus as the control (or the tree's level before) drives it.
     o : Out(ControlBus)
-        The same bus, every member delayed by ``config.BUS_TREE_STAGES`` cycles; all but
+        The same bus, every member delayed by ``stages`` cycles; all but
         :data:`COUNTER_INPUTS` through registers marked :data:`REPLICA_ATTRS`.
     """
 
-    def __init__(self, config: HarmonicConfig):
+    def __init__(self, config: HarmonicConfig, *, stages: int | None = None):
         if not isinstance(config, HarmonicConfig):
             raise TypeError(f"config must be a HarmonicConfig, not {config!r}")
+        if stages is None:
+            stages = config.BUS_TREE_STAGES
+        if not isinstance(stages, int) or stages < 0:
+            raise ValueError(f"stages must be a non-negative integer, not {stages!r}")
         self.config = config
+        self.stages = stages
         super().__init__({"i": In(ControlBus(config)), "o": Out(ControlBus(config))})
 
     def elaborate(self, platform):
@@ -99,6 +183,6 @@ class BusStage(wiring.Component):
         bus = ControlBus(self.config)
         for (path, _, src), (_, _, dst) in zip(bus.flatten(self.i), bus.flatten(self.o)):
             name = "_".join(str(p) for p in path)
-            m.d.comb += dst.eq(delayed(m, src, self.config.BUS_TREE_STAGES, name=name,
+            m.d.comb += dst.eq(delayed(m, src, self.stages, name=name,
                                        replica=path[0] not in COUNTER_INPUTS))
         return m

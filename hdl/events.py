@@ -17,16 +17,18 @@ that it rises from below (the rule of SPEC section 2 needs the values on one sid
 update). The Sat word is a value word (bit ``pmax - 1``), so a goal's Sat bit is set with it.
 
 Timing: ``HarmonicConfig.event_cycles()`` cycles, t = 0 the take cycle. The RAM port's
-address, write strobe and data are registers, staged ``BUS_LATENCY`` times more like the
-control bus; the port's word comes ``ARRAY_PORT_LATENCY`` cycles after its address (each
-cluster registers its port B output, the array's read multiplexer has a register stage) and
-is registered again before it is modified: what the engine sets in cycle t reaches the RAM
-in t + 1 + d (d = ``BUS_LATENCY``) and a word read comes back in t + 3 + r (r = d +
+address, write strobe and data are registers, staged once more like the control bus's
+register, then through the array port's tree (``BUS_TREE_STAGES``, as the bus's); the port's
+word comes ``ARRAY_PORT_LATENCY`` cycles after its address (the tree, each cluster's port B
+output register, the array's read multiplexer's register stage) and is registered again
+before it is modified: what the engine sets in cycle t reaches the RAM in t + 1 + d (d =
+``BUS_LATENCY``) and a word read comes back in t + 3 + r (r = d - ``BUS_TREE_STAGES`` +
 ``ARRAY_PORT_LATENCY`` - 1). The flag and Sat words are read first (set at t = 0, 1), then
 word w is read (set at 2 + 2w, even) and written (set at 5 + r + hold + 2w, odd, ``hold``
 in 0, 1), so they never meet at the port; ``done`` is high when the RAM writes the flag word
 (w = pmax), in the last cycle. With d = 2 (the bus's tree, ``hdl/bus_tree.py``) and
-``ARRAY_PORT_LATENCY`` = 3 (r = 4, hold = 0): 11 + 2 * (pmax + 1) cycles, as with the
+``ARRAY_PORT_LATENCY`` = 4 (the port's tree included: r = 4, hold = 0): 11 + 2 * (pmax + 1)
+cycles, as before the port had its tree (latency 3, two engine stages) and as with the
 array port's latency 2 before its read multiplexer was registered (r = 3, hold = 1); 8 + 2 *
 (pmax + 1) with d = 1 and latency 2 (r = 2), 3 + 2 * (pmax + 1) before the bus was
 registered.
@@ -42,7 +44,7 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.links import ArrayHostLink
-from hdl.params import ARRAY_PORT_LATENCY, RAM_WIDTH, HarmonicConfig
+from hdl.params import RAM_WIDTH, HarmonicConfig
 
 __all__ = ["EventEngine", "EventLayout", "EVENT_CODES"]
 
@@ -133,10 +135,11 @@ class EventEngine(wiring.Component):
         rdata = Signal(RAM_WIDTH)                # the word whose address left 2 + r ago
         m.d.sync += rdata.eq(ram.rdata)
         # The port goes through as many more register stages as the control bus does
-        # (BUS_LATENCY), so the RAMs see the engine's accesses in the order the control
-        # issued them relative to the passes; the schedule below is shifted by as much.
+        # (BUS_LATENCY: one here like the control's register, then the array port's tree as
+        # the bus's), so the RAMs see the engine's accesses in the order the control issued
+        # them relative to the passes; the schedule below is shifted by as much.
         port = (addr, we, wdata)
-        for i in range(c.BUS_LATENCY):
+        for i in range(c.BUS_LATENCY - c.BUS_TREE_STAGES):
             staged = tuple(Signal.like(sig, name=f"{sig.name}_stage_{i}") for sig in port)
             m.d.sync += [a.eq(b) for a, b in zip(staged, port)]
             port = staged
@@ -176,7 +179,7 @@ class EventEngine(wiring.Component):
         # t, so they never meet at the port; a word read at t_r is back (registered) at
         # t_r + 3 + r, and its write is set at the next odd cycle, `hold` cycles later.
         d = c.BUS_LATENCY
-        r = d + ARRAY_PORT_LATENCY - 1
+        r = d - c.BUS_TREE_STAGES + c.ARRAY_PORT_LATENCY - 1
         hold = 2 * (-(-r // 2)) - r
         first_write = 5 + r + hold
         last_write = first_write + 2 * c.pmax  # the flag word (w = pmax)

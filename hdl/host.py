@@ -4,7 +4,8 @@ Bus protocol (all signals synchronous to ``clk``):
 
 - write: ``addr``, ``wdata`` and ``we`` high for one cycle; done at that clock edge;
 - read: ``addr`` and ``re`` high for one cycle; ``rdata`` is valid, with ``rvalid`` high,
-  ``HOST_READ_LATENCY`` = 4 cycles later (every register and RAM word alike); one read may
+  ``config.HOST_READ_LATENCY`` cycles later (every register and RAM word alike: 5 with one
+  level of the bus's tree, ``hdl/params.py``); one read may
   start every cycle.
 
 Register map (word addresses; ``R`` read, ``W`` write):
@@ -51,7 +52,7 @@ from amaranth.lib.wiring import In, Out
 
 from hdl.control import COUNTER_WIDTHS, MAX_LEVELS
 from hdl.links import ArrayHostLink
-from hdl.params import ARRAY_PORT_LATENCY, DECISION_BITS, RAM_WIDTH, HarmonicConfig
+from hdl.params import DECISION_BITS, RAM_WIDTH, HarmonicConfig
 
 __all__ = ["HostBus", "HostInterface", "REGISTERS", "ID_VALUE", "ram_address"]
 
@@ -294,7 +295,7 @@ class HostInterface(wiring.Component):
         # The RAM port answers ARRAY_PORT_LATENCY cycles after its address; a register's
         # value is staged as often, so every read takes HOST_READ_LATENCY cycles.
         value_q, re_q, ram_q = value, bus.re, is_ram
-        for i in range(ARRAY_PORT_LATENCY):
+        for i in range(c.ARRAY_PORT_LATENCY):
             staged = (Signal(32, name=f"value_q{i}"), Signal(name=f"re_q{i}"),
                       Signal(name=f"ram_q{i}"))
             m.d.sync += [a.eq(b) for a, b in zip(staged, (value_q, re_q, ram_q))]

@@ -211,9 +211,10 @@ class ArrayHostLink(wiring.Signature):
     wdata : Out(18)
         Word to write.
     we : Out(1)
-        Write strobe (ignored while the array is busy).
+        Write strobe (ignored while the array is busy). Address, data and strobe reach the
+        clusters through the port's tree, ``BUS_TREE_STAGES`` cycles later.
     rdata : In(18)
-        Word read at the ``cluster``/``addr`` of ``ARRAY_PORT_LATENCY`` (3) cycles before.
+        Word read at the ``cluster``/``addr`` of ``ARRAY_PORT_LATENCY`` (4) cycles before.
     stuck : In(18)
         Stuck flags latched by the nodes of ``cluster`` after the last iteration
         (combinational from ``cluster``).

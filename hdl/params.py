@@ -32,8 +32,7 @@ __all__ = [
     "FLAG_OR_FANIN",
     "HOST_PORT_LATENCY",
     "ARRAY_READ_STAGES",
-    "ARRAY_PORT_LATENCY",
-    "HOST_READ_LATENCY",
+    "BUS_TREE_FANOUT",
     "EVENT_CYCLE_DELAY",
     "POSITION_LATENCY",
     "arithmetic_schedule",
@@ -86,14 +85,12 @@ HOST_PORT_LATENCY = 2
 #: RAMs' output registers were packed (9.9 ns, 8 ns of it routing). The multiplexer is built
 #: for exactly 1.
 ARRAY_READ_STAGES = 1
-#: Cycles from an address on the array's host word port (``hdl/links.py``,
-#: ``ArrayHostLink``) to its word: the cluster's port (``HOST_PORT_LATENCY``), then the read
-#: multiplexer's stages. The event engine and the host read through it.
-ARRAY_PORT_LATENCY = HOST_PORT_LATENCY + ARRAY_READ_STAGES
-#: Cycles from a host bus read to its answer (``hdl/host.py``), every register and RAM word
-#: alike: the array port's latency (a register's value is staged as often), then the output
-#: stage.
-HOST_READ_LATENCY = ARRAY_PORT_LATENCY + 1
+#: Copies one register of the tree that carries the control bus and the array's host word
+#: port to the clusters (``hdl/bus_tree.py``) feeds at most: the tree has the fewest levels
+#: (``HarmonicConfig.BUS_TREE_STAGES``) that keep every level's fan-out within it. One level
+#: met timing at 12 clusters; at 48 the one level was a chip-wide net (14-16 ns of routing
+#: on the ECP5), so 48 clusters get two levels of 7, the paper's 264 two levels of 17.
+BUS_TREE_FANOUT = 16
 #: A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's selects and
 #: the top's robot-block compare in cycle c + POSITION_LATENCY (``hdl/top.py``: the host's
 #: register, the register after the position module, then the selects' and the compare's
@@ -313,15 +310,42 @@ class HarmonicConfig:
     #: control drops the write of a cut pass's decision cycle (a stable block's write, which
     #: changes nothing) for the same reason, so visits cost nothing. 0 or 1.
     WRITE_STAGES = 1
-    #: Register stages of the control bus's tree (``hdl/bus_tree.py``): every cluster, the
-    #: border nodes and the decision window take the bus through copies of their own, this
-    #: many registers after the control's, so no net runs from one register to every node.
-    BUS_TREE_STAGES = 1
-    #: Register stages between the control's FSM and the nodes and RAMs: the control's own
-    #: register, then the tree's. The datapath runs this many cycles behind the FSM, its flags
-    #: come back as much later, and the event engine's RAM port is staged as much (it meets
-    #: the passes at the same RAMs, in the order the control issues them).
-    BUS_LATENCY = 1 + BUS_TREE_STAGES
+    @property
+    def BUS_TREE_STAGES(self) -> int:
+        """Register stages of the tree that carries the control bus and the array's host
+        word port (address, write data, write strobe) to the clusters (``hdl/bus_tree.py``):
+        every cluster, the border nodes and the decision window take them through copies of
+        their own, this many registers after the control's, so no net runs from one register
+        to every node or RAM. The fewest levels whose fan-out is at most
+        :data:`BUS_TREE_FANOUT` (1 up to 16 clusters, 2 up to 256, ...)."""
+        stages = 1
+        while BUS_TREE_FANOUT ** stages < self.n_clusters:
+            stages += 1
+        return stages
+
+    @property
+    def BUS_LATENCY(self) -> int:
+        """Register stages between the control's FSM and the nodes and RAMs: the control's
+        own register, then the tree's. The datapath runs this many cycles behind the FSM, its
+        flags come back as much later, and the event engine's RAM port is staged as much (it
+        meets the passes at the same RAMs, in the order the control issues them)."""
+        return 1 + self.BUS_TREE_STAGES
+
+    @property
+    def ARRAY_PORT_LATENCY(self) -> int:
+        """Cycles from an address on the array's host word port (``hdl/links.py``,
+        ``ArrayHostLink``) to its word: the port's tree (``BUS_TREE_STAGES``; a write lands
+        as late), the cluster's port (:data:`HOST_PORT_LATENCY`), then the read
+        multiplexer's stages (:data:`ARRAY_READ_STAGES`). The event engine and the host read
+        through it."""
+        return self.BUS_TREE_STAGES + HOST_PORT_LATENCY + ARRAY_READ_STAGES
+
+    @property
+    def HOST_READ_LATENCY(self) -> int:
+        """Cycles from a host bus read to its answer (``hdl/host.py``), every register and
+        RAM word alike: the array port's latency (a register's value is staged as often),
+        then the output stage."""
+        return self.ARRAY_PORT_LATENCY + 1
 
     @property
     def flag_latency(self) -> int:
@@ -362,11 +386,13 @@ class HarmonicConfig:
     def event_cycles(self) -> int:
         """Cycles to apply one goal/obstacle event: take it, read the node's flag and Sat
         words, then read-modify-write its ``pmax + 1`` words, two cycles each. A word read is
-        back ``3 + r`` cycles after the engine sets its address (``r = BUS_LATENCY +
-        ARRAY_PORT_LATENCY - 1``) and written at the next odd cycle; the last write reaches
-        the RAM ``1 + BUS_LATENCY`` cycles after it is set (``hdl/events.py``)."""
+        back ``3 + r`` cycles after the engine sets its address (``r = BUS_LATENCY -
+        BUS_TREE_STAGES + ARRAY_PORT_LATENCY - 1``: the engine's port register like the
+        control's, then the array port with its tree) and written at the next odd cycle; the
+        last write reaches the RAM ``1 + BUS_LATENCY`` cycles after it is set
+        (``hdl/events.py``)."""
         d = self.BUS_LATENCY
-        r = d + ARRAY_PORT_LATENCY - 1
+        r = d - self.BUS_TREE_STAGES + self.ARRAY_PORT_LATENCY - 1
         return 5 + d + 2 * (-(-r // 2)) + 2 * self.words_per_block
 
     # -- reporting ------------------------------------------------------------------------

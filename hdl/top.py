@@ -113,21 +113,19 @@ class HarmonicTop(wiring.Component):
         # Who drives the port is a register: the engine's first access reaches the RAM
         # 1 + BUS_LATENCY cycles after its take cycle, so the flag set in the take cycle is
         # early enough, and the event FIFO -> take -> owner path no longer runs into every
-        # cluster's write enable. The host's window closes BUS_TREE_STAGES cycles after the
-        # take and after a run starts (the datapath runs BUS_LATENCY behind the FSM, so a host
-        # access in those cycles still lands before the first access of the engine or a
-        # run), and opens as much after the control stops, when the last access of the
-        # clusters (that far behind the control's bus) is done.
+        # cluster's write enable. The port reaches the clusters through a tree as deep as the
+        # bus's (hdl/array.py), so whatever passes here lands BUS_TREE_STAGES cycles later,
+        # as the control's bus does a cycle after the FSM: the host's window is the control
+        # stopped a cycle ago and the engine not the owner. A host access then lands before
+        # the first access of a run that starts (the FSM's first bus cycle lands
+        # BUS_LATENCY later) or of the engine (which the owner register already excludes),
+        # and after the last access of a run that stopped.
         engine_port = delayed(m, ctl.ram_active, 1, name="engine_port")
-        # Both terms delayed apart (not their AND): the FSM state and the take stay one
+        # Both terms registered apart (not their AND): the FSM state and the take stay one
         # register away from the host's write gate (a critical path at 9.1 ns).
-        # The engine term is `ram_active` BUS_TREE_STAGES cycles ago: the owner register
-        # delayed further, not a second copy of it.
-        active_then = (delayed(m, engine_port, tree - 1, name="ram_free_active") if tree
-                       else ctl.ram_active)
         ram_free = Signal()
-        m.d.comb += ram_free.eq(delayed(m, ctl.stopped, tree, name="ram_free_stopped")
-                                & ~active_then)
+        m.d.comb += ram_free.eq(delayed(m, ctl.stopped, 1, name="ram_free_stopped")
+                                & ~engine_port)
         with m.If(engine_port):
             m.d.comb += [
                 dp.host.cluster.eq(ctl.ram.cluster),

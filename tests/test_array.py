@@ -15,7 +15,7 @@ import pytest
 from amaranth.sim import Simulator
 
 from hdl.array import Array, ArrayDatapath
-from hdl.params import ARRAY_PORT_LATENCY, HarmonicConfig
+from hdl.params import HarmonicConfig
 from sim.golden import GoldenModel, Problem, block_run
 from sim.hardware.codec import STATE_NAMES, block_flags, block_values, block_words, node_bit
 from sim.maps import generators
@@ -153,7 +153,7 @@ def rtl_run(config, case, *, max_cycles=2_000_000):
                 addr = base + config.value_address(p, n)
                 ctx.set(dut.host.cluster, k)
                 ctx.set(dut.host.addr, addr)
-                await ctx.tick().repeat(ARRAY_PORT_LATENCY)
+                await ctx.tick().repeat(config.ARRAY_PORT_LATENCY)
                 final[k, addr] = ctx.get(dut.host.rdata)
         rec["readback"] = block_values(config, lambda k, a: final[k, base + a], p)
         host_stuck = {}

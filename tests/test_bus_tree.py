@@ -1,18 +1,21 @@
-"""The control bus's register tree (hdl/bus_tree.py): delays, marks, copies that stay copies."""
+"""The register tree of the control bus and the host word port (hdl/bus_tree.py): delays, marks,
+copies that stay copies, the levels over the clusters."""
 
 import subprocess
 
 import pytest
 from amaranth.back import verilog
-from amaranth.hdl import Module, Signal
+from amaranth.hdl import Cat, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 from amaranth.sim import Simulator
 
 from gen.timing import KEEP_REPLICAS, ToolNotFoundError, find_tool
-from hdl.bus_tree import COUNTER_INPUTS, REPLICA_ATTRS, BusStage, delayed
+from hdl.array import ArrayDatapath
+from hdl.bus_tree import (COUNTER_INPUTS, REPLICA_ATTRS, BusStage, delayed, fan_out, tree_fanout,
+                          tree_levels)
 from hdl.links import ControlBus
-from hdl.params import HarmonicConfig
+from hdl.params import ARRAY_READ_STAGES, BUS_TREE_FANOUT, HOST_PORT_LATENCY, HarmonicConfig
 
 CONFIG = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(1, 1), pmax=16, schedule=(8,))
 
@@ -107,3 +110,83 @@ def test_yosys_keeps_the_marked_copies(tmp_path):
     # Unmarked, opt_merge folds the four equal copies into one; marked, all four stay.
     assert _ecp5_ffs(tmp_path, replica=False) == 2
     assert _ecp5_ffs(tmp_path, replica=True) == 5
+
+
+# -- the tree over the clusters (fan_out) ----------------------------------------------------
+@pytest.mark.parametrize("leaves, stages, fanout, levels", [
+    (12, 1, 12, [12]), (48, 2, 7, [7, 48]), (264, 2, 17, [16, 264]), (264, 3, 7, [6, 38, 264]),
+    (1, 2, 1, [1, 1]), (16, 2, 4, [4, 16]),
+])
+def test_tree_levels_bound_every_fan_out(leaves, stages, fanout, levels):
+    assert tree_fanout(leaves, stages) == fanout and tree_levels(leaves, stages) == levels
+    # Every copy of a level feeds at most `fanout` copies of the next (q // fanout).
+    counts = [1] + levels
+    for up, down in zip(counts, counts[1:]):
+        assert max(sum(1 for q in range(down) if q // fanout == p) for p in range(up)) <= fanout
+        assert {q // fanout for q in range(down)} == set(range(up))
+
+
+def test_tree_checks_its_arguments():
+    with pytest.raises(ValueError, match="positive integer, not 0"):
+        tree_fanout(0, 1)
+    with pytest.raises(ValueError, match="non-negative integer, not -1"):
+        tree_fanout(4, -1)
+    with pytest.raises(ValueError, match="non-negative integer, not 2.0"):
+        BusStage(CONFIG, stages=2.0)
+
+
+@pytest.mark.parametrize("stages", [0, 1, 2, 3])
+def test_fan_out_delays_every_leaf_by_the_stages(stages):
+    """Each of 10 leaves sees the value `stages` cycles late, the decoded leaves their own."""
+    m = Module()
+    value, we, toggle = Signal(6), Signal(), Signal()
+    m.d.sync += toggle.eq(~toggle)      # a clock domain even when the tree has no register
+    copies = fan_out(m, value, 10, name="v", stages=stages)
+    strobes = fan_out(m, Cat(we, value), 10, name="we", stages=stages,
+                      leaf=lambda k, up: up[0] & (up[1:] == k))
+    assert len(copies) == len(strobes) == 10
+
+    async def bench(ctx):
+        history = []
+        for t in range(20):
+            history.append(((5 * t + 3) % 11, t % 3 != 0))
+            ctx.set(value, history[-1][0])
+            ctx.set(we, history[-1][1])
+            if t >= stages:
+                v, w = history[t - stages]
+                assert [ctx.get(c) for c in copies] == [v] * 10
+                assert [ctx.get(s) for s in strobes] == [int(w and k == v) for k in range(10)]
+            await ctx.tick()
+
+    sim = Simulator(m)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+
+
+@pytest.mark.parametrize("array, clusters, stages", [
+    ((12, 18), 12, 1), ((12, 24), 16, 1), ((6, 54), 18, 2), ((24, 36), 48, 2),
+    ((48, 96), 256, 2), ((66, 72), 264, 3),
+])
+def test_tree_depth_follows_the_clusters(array, clusters, stages):
+    config = HarmonicConfig(array=array, cluster=(3, 6), blocks=(1, 1), pmax=16, schedule=(8,))
+    assert config.n_clusters == clusters and config.BUS_TREE_STAGES == stages
+    assert config.BUS_LATENCY == 1 + stages
+    assert config.ARRAY_PORT_LATENCY == stages + HOST_PORT_LATENCY + ARRAY_READ_STAGES
+    assert config.HOST_READ_LATENCY == config.ARRAY_PORT_LATENCY + 1
+    assert max(tree_levels(clusters, stages)[0], tree_fanout(clusters, stages)) <= BUS_TREE_FANOUT
+
+
+def test_datapath_builds_the_tree_for_two_levels():
+    """18 clusters: the bus through 5 first-level copies, then one per cluster; the host port
+    likewise (address, data and strobe), each with the registers of its level."""
+    config = HarmonicConfig(array=(6, 54), cluster=(3, 6), blocks=(1, 1), pmax=16,
+                            schedule=(8,))
+    text = verilog.convert(ArrayDatapath(config), name="dp", emit_src=False)
+    assert config.BUS_TREE_STAGES == 2 and tree_levels(18, 2) == [4, 18]
+    for q in range(4):
+        assert f"bus_stage_l1_{q} " in text and f"host_addr_l1_{q};" in text
+    for k in range(18):
+        assert f"bus_stage_{k // 9}_{k % 9} " in text
+        assert f"host_wdata_l2_{k};" in text and f"host_we_l2_{k};" in text
+    assert "bus_stage_l1_4 " not in text and "host_addr_l1_4;" not in text

@@ -20,7 +20,7 @@ from hdl.params import HarmonicConfig
 from sim import golden
 from sim.golden import bignum
 from sim.hardware import runner as S
-from sim.hardware.host import EVENT_LEAD
+from sim.hardware.host import event_lead
 from sim.maps import load_map
 from sim.planning.events import read_events, write_events
 
@@ -62,7 +62,7 @@ HW_CONFIG = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(1, 2), pmax=16,
                            schedule=(8, 16), iters=3)
 SIM = os.environ.get("HARMONIC_SIM") or S.default_simulator()
 #: The earliest EVENT_CYCLE a host's event can get after the start (see _check).
-FIRST_EVENT = 2 + EVENT_LEAD
+FIRST_EVENT = 2 + event_lead(HW_CONFIG)
 
 
 def _hw_case(seed):
@@ -105,7 +105,7 @@ def _check(case, hw, ref, diffs):
     # Taken at its cycle, or before it when the run had already ended (the counter stops at
     # the end); later only behind the event written just before it, or when it is due
     # before the host can first write one: its clock read after the start sees the counter
-    # at 2, and the write lands EVENT_LEAD cycles later.
+    # at 2, and the write lands event_lead cycles later.
     for i, (event, cycle) in enumerate(zip(case.events, accepted)):
         if i == 0 or event.cycle > accepted[i - 1] + 16:
             assert cycle <= max(event.cycle, FIRST_EVENT)

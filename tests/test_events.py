@@ -1,7 +1,7 @@
 """The event engine on its own: every command on every kind of node, against a block RAM.
 
-The engine drives one 1024 x 18 RAM as the array's host word port would (read data
-``ARRAY_PORT_LATENCY`` cycles late); the test checks the node's words after the event, that no other node's bit moved, and
+The engine drives one 1024 x 18 RAM as the array's host word port would (its tree in front,
+read data ``ARRAY_PORT_LATENCY`` cycles late); the test checks the node's words after the event, that no other node's bit moved, and
 the cycles against ``HarmonicConfig.event_cycles()``.
 """
 
@@ -13,7 +13,7 @@ from amaranth.lib import memory
 from amaranth.sim import Simulator
 
 from hdl.events import EVENT_CODES, EventEngine, EventLayout
-from hdl.params import ARRAY_PORT_LATENCY, RAM_DEPTH, RAM_WIDTH, HarmonicConfig
+from hdl.params import RAM_DEPTH, RAM_WIDTH, HarmonicConfig
 
 CONFIG = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(1, 2), pmax=12,
                         schedule=(6, 12), iters=3)
@@ -21,11 +21,13 @@ BLOCK, BIT, P = 1, 7, 6
 
 
 class EngineAndRam(Elaboratable):
-    """The engine with one cluster RAM on its word port, whose output is registered
-    ``ARRAY_PORT_LATENCY - 1`` times, as the cluster's port B and the array's read
-    multiplexer are."""
+    """The engine with one cluster RAM on its word port as the array has it: the port's
+    tree (``BUS_TREE_STAGES`` registers in front of the RAM), then the RAM's output
+    registered ``ARRAY_PORT_LATENCY - BUS_TREE_STAGES - 1`` times, as the cluster's port B and
+    the array's read multiplexer are."""
 
     def __init__(self, config, init):
+        self.config = config
         self.engine = EventEngine(config)
         self.init = init
         self.ram = None
@@ -36,10 +38,17 @@ class EngineAndRam(Elaboratable):
         m.submodules.ram = self.ram = ram = memory.Memory(shape=RAM_WIDTH, depth=RAM_DEPTH,
                                                           init=self.init)
         rd, wr = ram.read_port(), ram.write_port()
-        m.d.comb += [rd.addr.eq(engine.ram.addr), wr.addr.eq(engine.ram.addr),
-                     wr.data.eq(engine.ram.wdata), wr.en.eq(engine.ram.we)]
+        port = [engine.ram.addr, engine.ram.wdata, engine.ram.we]
+        tree = self.config.BUS_TREE_STAGES
+        for i in range(tree):
+            staged = [Signal.like(v, name=f"tree_{n}_q{i}")
+                      for n, v in zip(("addr", "wdata", "we"), port)]
+            m.d.sync += [a.eq(b) for a, b in zip(staged, port)]
+            port = staged
+        addr, wdata, we = port
+        m.d.comb += [rd.addr.eq(addr), wr.addr.eq(addr), wr.data.eq(wdata), wr.en.eq(we)]
         data = rd.data
-        for i in range(ARRAY_PORT_LATENCY - 1):
+        for i in range(self.config.ARRAY_PORT_LATENCY - tree - 1):
             later = Signal.like(data, name=f"rdata_q{i}")
             m.d.sync += later.eq(data)
             data = later

@@ -274,7 +274,10 @@ def test_golden_and_hardware_loops_equal_with_a_hidden_obstacle():
     world = free.copy()
     world[2, 9] = world[3, 4] = False
     config = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(2, 3), pmax=32)
-    [(run, final, hw)] = _loops(config, [(world, free, (13, 4), (1, 1), 3.0, 3.0)], "icarus")
+    # Speed 2.8: the robot sees the second obstacle before the array first converges (the
+    # property below depends on the bus's timing: at 3.0 it came at the convergence once the
+    # host's reads took a cycle more).
+    [(run, final, hw)] = _loops(config, [(world, free, (13, 4), (1, 1), 2.8, 3.0)], "icarus")
     assert run.reached and len(run.events) == 2
     # The events came while the array ran, and the design confirmed their cycles.
     assert all(e.cycle < run.first_convergence for e in run.events)

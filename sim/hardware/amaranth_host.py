@@ -7,7 +7,7 @@ the cocotb testbench (:mod:`sim.hardware.host`), through ``ctx.set``/``ctx.get``
 
 from __future__ import annotations
 
-from hdl.params import HOST_READ_LATENCY, HarmonicConfig
+from hdl.params import HarmonicConfig
 from sim.hardware.host import HostSession
 
 __all__ = ["AmaranthBus", "amaranth_session"]
@@ -16,9 +16,11 @@ __all__ = ["AmaranthBus", "amaranth_session"]
 class AmaranthBus:
     """Bus transactions on :class:`hdl.host.HostBus` in an Amaranth async testbench."""
 
-    def __init__(self, ctx, bus):
+    def __init__(self, ctx, bus, latency: int):
         self.ctx = ctx
         self.bus = bus
+        #: Cycles from a read to its answer (``HarmonicConfig.HOST_READ_LATENCY``).
+        self.latency = latency
 
     async def write_many(self, items) -> None:
         ctx, bus = self.ctx, self.bus
@@ -33,8 +35,8 @@ class AmaranthBus:
         ctx, bus = self.ctx, self.bus
         addrs = list(addrs)
         out = []
-        for i in range(len(addrs) + HOST_READ_LATENCY):
-            if i >= HOST_READ_LATENCY:
+        for i in range(len(addrs) + self.latency):
+            if i >= self.latency:
                 assert ctx.get(bus.rvalid)
                 out.append(ctx.get(bus.rdata))
             if i < len(addrs):
@@ -52,4 +54,4 @@ class AmaranthBus:
 
 def amaranth_session(ctx, bus, config: HarmonicConfig) -> HostSession:
     """A :class:`HostSession` on the design's ``bus`` in testbench context ``ctx``."""
-    return HostSession(AmaranthBus(ctx, bus), config)
+    return HostSession(AmaranthBus(ctx, bus, config.HOST_READ_LATENCY), config)

@@ -19,15 +19,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hdl.host import ID_VALUE, REGISTERS
-from hdl.params import HOST_READ_LATENCY, HarmonicConfig
+from hdl.params import HarmonicConfig
 from sim.hardware.codec import (Decision, Status, cell_centre, event_word, load_items,
                                 unpack_values, value_addresses)
 
-__all__ = ["HostSession", "Counters", "HardwareError", "EVENT_LEAD"]
+__all__ = ["HostSession", "Counters", "HardwareError", "event_lead"]
 
-#: Cycles between reading the counter and an event write taking effect: ``clock()`` reads
-#: ``CYCLES_LO`` second of three, waits for the last answer, then the write's cycle.
-EVENT_LEAD = 2 + HOST_READ_LATENCY
+
+def event_lead(config: HarmonicConfig) -> int:
+    """Cycles between reading the counter and an event write taking effect: ``clock()``
+    reads ``CYCLES_LO`` second of three, waits for the last answer, then the write's
+    cycle."""
+    return 2 + config.HOST_READ_LATENCY
 
 
 class HardwareError(RuntimeError):
@@ -102,9 +105,9 @@ class HostSession:
         ended, or the counter is past it). The hardware's ``EVENT_CYCLE`` says when it took
         the event: the golden model replays it there."""
         status, now = await self.clock()
-        # The write lands EVENT_LEAD cycles after the counter was read; the wait is exact in
+        # The write lands event_lead cycles after the counter was read; the wait is exact in
         # cycles, so reading the counter again would only make the event late.
-        left = cycle - now - EVENT_LEAD
+        left = cycle - now - event_lead(self.config)
         if not status.done and left > 0:
             await self.bus.wait(left)
         await self.event(kind, x, y)

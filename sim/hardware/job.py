@@ -12,17 +12,21 @@ from __future__ import annotations
 import time
 
 from hdl.host import REGISTERS
-from hdl.params import EVENT_CYCLE_READ, HOST_READ_LATENCY, HarmonicConfig
+from hdl.params import EVENT_CYCLE_READ, HarmonicConfig
 from sim.hardware.codec import Status
 from sim.hardware.host import HardwareError, HostSession
 
 __all__ = ["run_job", "config_words", "read_decisions", "run_record"]
 
 #: Clocks between an event write and the read of its acceptance (``STATUS`` first, so from
-#: ``EVENT_CYCLE_READ`` on), and the clocks the job counts for that exchange: the write, the
-#: wait, two reads and their answer, one spare.
+#: ``EVENT_CYCLE_READ`` on).
 EVENT_SETTLE = EVENT_CYCLE_READ - 1
-EVENT_STEP = 1 + EVENT_SETTLE + 2 + HOST_READ_LATENCY + 1
+
+
+def event_step(config: HarmonicConfig) -> int:
+    """Clocks the job counts for one event's exchange: the write, the wait, two reads and
+    their answer, one spare."""
+    return 1 + EVENT_SETTLE + 2 + config.HOST_READ_LATENCY + 1
 
 
 def config_words(config: HarmonicConfig) -> list[int]:
@@ -81,8 +85,8 @@ async def run_job(transport, config: HarmonicConfig, const, sat, *, events=(), d
         if Status.decode(status).dropped:
             raise HardwareError(f"event {kind} at {x},{y} was dropped")
         accepted.append([ev_cycle, kind, x, y])
-        clock += EVENT_STEP
-    await transport.wait(EVENT_STEP)
+        clock += event_step(config)
+    await transport.wait(event_step(config))
     status = await host.wait_done(poll)
     t_read = time.perf_counter()
     counters = await host.counters()

@@ -10,7 +10,7 @@ replays:
   ``DIRECTION``) fall on ``t``, ``t + 1``, ``t + 2``; the counter read says whether the array
   still ran at ``t`` (it reads ``t``) or had stopped (it reads less);
 - running: it senses, moves along the direction if ``DECISION`` is valid and fresh (bit 3: its
-  pass began after the last position write), and writes from ``t + WRITES_AT`` on the events,
+  pass began after the last position write), and writes from ``t + writes_at(config)`` on the events,
   then ``ROBOT_X``, ``ROBOT_Y``;
 - stopped: time jumps (no idle clock is simulated): it senses, asks for a decision on request
   (``CONTROL`` bit 1, the read-only pass), moves, writes; events restart the array and the
@@ -44,8 +44,7 @@ from sim.hardware.codec import Decision, Status, event_word
 from sim.hardware.host import HardwareError, HostSession
 from sim.hardware.runner import ROOT, SimulationError, build, default_simulator, simulator_env
 from sim.planning.controller import Robot
-from sim.planning.robot import (BUS_READ_LATENCY, EVENT_PUSH, TICK_READS, WRITES_AT,
-                                stopped_event_cycle)
+from sim.planning.robot import EVENT_PUSH, TICK_READS, stopped_event_cycle, writes_at
 
 __all__ = ["robot_job", "run_robot_hardware", "compare_loop", "job_problem", "FRESH_BIT",
            "MIN_PERIOD"]
@@ -55,9 +54,15 @@ FRESH_BIT = 3
 #: Shortest tick period the host keeps on the bus: a clock read (5 cycles) and its lead, the
 #: tick's reads and writes, the read-back of ``EVENT_CYCLE``, with room for a few events.
 MIN_PERIOD = 48
-#: Cycles from the ``CYCLES_LO`` read of :meth:`HostSession.clock` to the first read of the
-#: next call when it does not wait: ``CYCLES_HI`` follows, and the call ends with its answer.
-CLOCK_LEAD = 1 + BUS_READ_LATENCY
+
+
+def clock_lead(config: HarmonicConfig) -> int:
+    """Cycles from the ``CYCLES_LO`` read of :meth:`HostSession.clock` to the first read of
+    the next call when it does not wait: ``CYCLES_HI`` follows, and the call ends with its
+    answer."""
+    return 1 + config.HOST_READ_LATENCY
+
+
 #: Cycles between two reads of ``DECISION`` while the read-only pass runs.
 DECIDE_POLL = 8
 
@@ -118,7 +123,7 @@ async def robot_job(transport, config: HarmonicConfig, problem: golden.Problem, 
         status, now = await host.clock()
         running = not status.done
         if running:
-            left = t - now - CLOCK_LEAD
+            left = t - now - clock_lead(config)
             if left < 0:
                 raise HardwareError(f"tick at counter {t} missed (the bus was busy until "
                                     f"{now}): the tick period {period} is too short")
@@ -152,7 +157,7 @@ async def robot_job(transport, config: HarmonicConfig, problem: golden.Problem, 
             cycles = [stopped_event_cycle(stopped, i) for i in range(len(sensed))]
             usable = bool(dec & 1)
         else:
-            w = t + WRITES_AT
+            w = t + writes_at(config)
             cycles = [w + i + EVENT_PUSH for i in range(len(sensed))]
             usable = bool(dec & 1) and bool(dec >> FRESH_BIT & 1)
         dx, dy = _signed16(direction & 0xFFFF), _signed16(direction >> 16 & 0xFFFF)

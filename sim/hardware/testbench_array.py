@@ -21,7 +21,7 @@ import numpy as np
 from cocotb.clock import Clock
 from cocotb.triggers import ClockCycles, FallingEdge, First, ReadOnly, RisingEdge
 
-from hdl.params import ARRAY_PORT_LATENCY, HarmonicConfig
+from hdl.params import HarmonicConfig
 from sim.golden import GoldenModel, Problem, block_run
 from sim.hardware.codec import STATE_NAMES, block_flags, block_values, block_words
 
@@ -103,7 +103,7 @@ async def converge_matches_golden(dut):
             a = base + config.value_address(p, b)
             dut.host__cluster.value = k
             dut.host__addr.value = a
-            for _ in range(ARRAY_PORT_LATENCY):
+            for _ in range(config.ARRAY_PORT_LATENCY):
                 await FallingEdge(dut.clk)
             got[k, a] = int(dut.host__rdata.value)
     assert np.array_equal(block_values(config, lambda k, a: got[k, base + a], p), ref.ints())

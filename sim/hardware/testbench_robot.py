@@ -37,7 +37,7 @@ async def run_robot(dut):
         job = json.load(f)
     config = _config(job)
     Clock(dut.clk, PERIOD_NS, unit="ns", impl="gpi").start()
-    bus = CocotbBus(dut)
+    bus = CocotbBus(dut, config.HOST_READ_LATENCY)
     results = []
     for run in job["runs"]:
         await FallingEdge(dut.clk)

@@ -31,7 +31,7 @@ from cocotb.triggers import FallingEdge, Timer
 from cocotb.utils import get_sim_time
 
 from hdl.host import REGISTERS
-from hdl.params import EVENT_CYCLE_READ, HOST_READ_LATENCY, HarmonicConfig
+from hdl.params import EVENT_CYCLE_READ, HarmonicConfig
 from sim.hardware.codec import Status
 from sim.hardware.host import HostSession
 from sim.hardware.job import read_decisions, run_record
@@ -46,8 +46,10 @@ class CocotbBus:
     :class:`~sim.hardware.host.HostSession`): inputs change at a falling edge and are sampled
     at the next rising one."""
 
-    def __init__(self, dut):
+    def __init__(self, dut, latency: int):
         self.dut = dut
+        #: Cycles from a read to its answer (``HarmonicConfig.HOST_READ_LATENCY``).
+        self.latency = latency
         self.clk = dut.clk
         dut.bus__we.value = 0
         dut.bus__re.value = 0
@@ -65,12 +67,12 @@ class CocotbBus:
         self.dut.bus__we.value = 0
 
     async def read_many(self, addrs) -> list[int]:
-        """Pipelined reads: one issued per cycle, each answered HOST_READ_LATENCY cycles later."""
+        """Pipelined reads: one issued per cycle, each answered ``latency`` cycles later."""
         addrs = list(addrs)
         out = []
-        for i in range(len(addrs) + HOST_READ_LATENCY):
+        for i in range(len(addrs) + self.latency):
             await FallingEdge(self.clk)
-            if i >= HOST_READ_LATENCY:
+            if i >= self.latency:
                 assert int(self.dut.bus__rvalid.value) == 1
                 out.append(int(self.dut.bus__rdata.value))
             if i < len(addrs):
@@ -102,7 +104,7 @@ async def run_job(dut):
     config = _config(job)
     # The clock in C (cocotb's default is a Python coroutine, one wake-up per edge).
     Clock(dut.clk, PERIOD_NS, unit="ns", impl="gpi").start()
-    bus = CocotbBus(dut)
+    bus = CocotbBus(dut, config.HOST_READ_LATENCY)
     host = HostSession(bus, config)
     results = []
     for problem in job["problems"]:

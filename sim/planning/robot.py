@@ -16,10 +16,10 @@ regular *ticks* of the clock:
 Timing (``docs/architecture.md``, Robot in the loop): the robot's clock is the cycle counter
 plus the time jumped over while the array was stopped. A tick at counter ``t`` is the bus
 schedule of the hardware's host (``sim/hardware/robot_bench.py``): reads of ``TICK_READS`` at
-``t``, ``t + 1``, ``t + 2``, writes from ``t + WRITES_AT`` (the events, then the position).
+``t``, ``t + 1``, ``t + 2``, writes from ``t + writes_at(config)`` (the events, then the position).
 A pass over the robot's block that starts at counter ``S`` uses the position written (its
-``ROBOT_Y`` write) before ``S - POSITION_USE``; its outputs are read from
-``S + p + OUTPUT_READ`` on, and they are *fresh* (the robot moves on them) if no position
+``ROBOT_Y`` write) before ``S - position_use(config)``; its outputs are read from
+``S + p + output_read(config)`` on, and they are *fresh* (the robot moves on them) if no position
 write came since then. The loop runs each tick as a generator
 of its actions' cycles, done once the golden model has passed them, so decisions, events and
 position writes meet the model in the design's order. When the array is stopped, the
@@ -41,8 +41,8 @@ import numpy as np
 
 from hdl.control import EVENT_FIFO_DEPTH
 from hdl.decision import DECISION_LATENCY
-from hdl.params import (CLOCK_MHZ, EVENT_CYCLE_DELAY, EVENT_LATENCY, HOST_READ_LATENCY,
-                        POSITION_FRACTION, POSITION_LATENCY, HarmonicConfig)
+from hdl.params import (CLOCK_MHZ, EVENT_CYCLE_DELAY, EVENT_LATENCY, POSITION_FRACTION,
+                        POSITION_LATENCY, HarmonicConfig)
 from hdl.top import WINDOW_LATENCY
 from sim import golden
 from sim.golden import bignum
@@ -50,8 +50,8 @@ from sim.golden.decision import decide, position
 from sim.planning.controller import DEFAULT_SENSOR, STEP, Robot
 from sim.planning.trajectory import octile_distance
 
-__all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "OUTPUT_READ", "TICK_READS",
-           "BUS_READ_LATENCY", "WRITES_AT", "EVENT_PUSH", "POSITION_USE", "tick_period", "Sample",
+__all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "decision_read", "output_read",
+           "TICK_READS", "writes_at", "EVENT_PUSH", "position_use", "tick_period", "Sample",
            "SeenEvent", "Frame", "RobotRun", "RobotLoop", "stopped_event_cycle",
            "default_max_cycles", "replay_to_end", "run_summary", "hide_obstacles",
            "run_scenarios", "window_decision", "pass_decision"]
@@ -59,31 +59,48 @@ __all__ = ["STEP", "DEFAULT_SPEED", "DEFAULT_SENSOR", "DECISION_READ", "OUTPUT_R
 #: Default speed in cells per 1,000 clock cycles: a small wheeled robot at 0.5 m/s on 5 cm
 #: cells is 10 cells/s, at 150 MHz 6.67e-5 cells per 1,000 cycles (a tick every 25 ms).
 DEFAULT_SPEED = 10.0 / (CLOCK_MHZ * 1e6) * 1000
-#: Cycles from a pass's first cycle (its FSM counter ``S``) to the first counter value at which
-#: a host read returns its decision, less the precision: the nodes send the first bit
-#: ``BUS_LATENCY`` cycles behind the FSM, the window's registers, the last bit ``p - 1``
-#: cycles after the first, ``done`` ``DECISION_LATENCY`` cycles after it, then one cycle for
-#: the top's result register, which holds the count, ``DECISION`` and ``DIRECTION`` alike
-#: (held against the design by ``tests/test_run.py``).
-DECISION_READ = HarmonicConfig.BUS_LATENCY + WINDOW_LATENCY + DECISION_LATENCY
-#: The same for the decision's outputs (``DECISION`` valid and fresh, ``DIRECTION``): the top
-#: registers them with the count, in the cycle it keeps the decision (``hdl/top.py``).
-OUTPUT_READ = DECISION_READ
+
+
+def decision_read(config: HarmonicConfig) -> int:
+    """Cycles from a pass's first cycle (its FSM counter ``S``) to the first counter value at
+    which a host read returns its decision, less the precision: the nodes send the first bit
+    ``BUS_LATENCY`` cycles behind the FSM, the window's registers, the last bit ``p - 1``
+    cycles after the first, ``done`` ``DECISION_LATENCY`` cycles after it, then one cycle for
+    the top's result register, which holds the count, ``DECISION`` and ``DIRECTION`` alike
+    (held against the design by ``tests/test_run.py``)."""
+    return config.BUS_LATENCY + WINDOW_LATENCY + DECISION_LATENCY
+
+
+def output_read(config: HarmonicConfig) -> int:
+    """The same for the decision's outputs (``DECISION`` valid and fresh, ``DIRECTION``): the
+    top registers them with the count, in the cycle it keeps the decision (``hdl/top.py``)."""
+    return decision_read(config)
+
+
 #: The host's reads at a tick while the array runs, one a cycle from the tick's cycle ``t`` on:
 #: the counter (equal to ``t`` if the array still runs), the decision (valid, fresh), its
 #: direction.
 TICK_READS = ("CYCLES_LO", "DECISION", "DIRECTION")
-#: Cycles from a bus read to its answer (``hdl/host.py``).
-BUS_READ_LATENCY = HOST_READ_LATENCY
-#: The tick's writes start ``t + WRITES_AT``: the host decides once the last read is answered.
-WRITES_AT = len(TICK_READS) + BUS_READ_LATENCY
+
+
+def writes_at(config: HarmonicConfig) -> int:
+    """The tick's writes start ``t + writes_at``: the host decides once the last read is
+    answered (``config.HOST_READ_LATENCY`` after it, ``hdl/host.py``)."""
+    return len(TICK_READS) + config.HOST_READ_LATENCY
+
+
 #: An event written in cycle ``c`` has ``EVENT_CYCLE`` ``c + EVENT_PUSH`` (the counter as the
 #: top's first input stage holds it).
 EVENT_PUSH = EVENT_CYCLE_DELAY
-#: A position written (``ROBOT_Y``, the second write) in cycle ``c`` is used by the passes
-#: that start (FSM counter ``S``) after ``c + POSITION_USE``: their nodes send the first bit
-#: in ``S + BUS_LATENCY``, and the window sees the write from ``c + POSITION_LATENCY`` on.
-POSITION_USE = POSITION_LATENCY - HarmonicConfig.BUS_LATENCY - 1
+
+
+def position_use(config: HarmonicConfig) -> int:
+    """A position written (``ROBOT_Y``, the second write) in cycle ``c`` is used by the passes
+    that start (FSM counter ``S``) after ``c + position_use``: their nodes send the first bit
+    in ``S + BUS_LATENCY``, and the window sees the write from ``c + POSITION_LATENCY`` on."""
+    return POSITION_LATENCY - config.BUS_LATENCY - 1
+
+
 #: Most animation frames kept.
 MAX_FRAMES = 60
 
@@ -222,7 +239,7 @@ def pass_decision(config: HarmonicConfig, block: int, padded: np.ndarray, cycle:
     blk, lx, ly = position(x_fixed, y_fixed, config)
     if blk != block:
         return None
-    return cycle + precision + DECISION_READ, window_decision(padded, lx, ly)
+    return cycle + precision + decision_read(config), window_decision(padded, lx, ly)
 
 
 class _Stop(Exception):
@@ -361,7 +378,7 @@ class RobotLoop:
         the counter cycle of each of its bus actions and does the action when resumed, once
         the model has passed that cycle (``sim/hardware/robot_bench.py`` runs the same
         schedule on the design: reads of ``CYCLES_LO``, ``DECISION``, ``DIRECTION`` at
-        ``t``, ``t + 1``, ``t + 2``; writes from ``t + WRITES_AT``: the events, then
+        ``t``, ``t + 1``, ``t + 2``; writes from ``t + writes_at(config)``: the events, then
         ``ROBOT_X`` and ``ROBOT_Y``)."""
         yield t + len(TICK_READS) - 1          # the reads are answered
         self._check_end(time)
@@ -375,13 +392,13 @@ class RobotLoop:
             moved = robot.move(d.dx, d.dy)
             if moved:
                 self.samples.append(Sample(time, robot.x, robot.y, (d.dx, d.dy)))
-        w = t + WRITES_AT
+        w = t + writes_at(self.config)
         for i, (kind, x, y) in enumerate(sensed):
             yield w + i + EVENT_PUSH
             self._send(time, self._counter(w + i + EVENT_PUSH), kind, x, y, "sensor")
         if moved:
-            # ROBOT_Y, the second of the two writes: the passes after POSITION_USE use it.
-            yield w + len(sensed) + 1 + POSITION_USE
+            # ROBOT_Y, the second of the two writes: the passes after position_use use it.
+            yield w + len(sensed) + 1 + position_use(self.config)
             self._write_position()
             if robot.at_goal():
                 self._finish(time, "reached the goal", reached=True)
@@ -422,7 +439,7 @@ class RobotLoop:
         made = pass_decision(self.config, block, padded, cycle, model.precision, *self.reg)
         if made is not None:
             # The host reads the outputs (valid, fresh, direction), not the count.
-            ready = made[0] - DECISION_READ + OUTPUT_READ
+            ready = made[0] - decision_read(self.config) + output_read(self.config)
             self.reads.append(_Read(ready, self.writes, made[1]))
             del self.reads[:-4]
 
