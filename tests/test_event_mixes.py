@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from cases import cli_run, event_case
-from hdl.params import HarmonicConfig
+from hdl.params import EVENT_CYCLE_READ, HarmonicConfig
 from sim import golden
 from sim.golden import bignum
 from sim.hardware import runner as S
@@ -63,6 +63,10 @@ HW_CONFIG = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(1, 2), pmax=16,
 SIM = os.environ.get("HARMONIC_SIM") or S.default_simulator()
 #: The earliest EVENT_CYCLE a host's event can get after the start (see _check).
 FIRST_EVENT = 2 + event_lead(HW_CONFIG)
+#: Cycles from one event's EVENT_CYCLE to the earliest next one on the bench's bus
+#: (``sim/hardware/testbench_top.py``): the clock read (three reads), the write, the wait for
+#: EVENT_CYCLE, its two reads; each batch of reads answered HOST_READ_LATENCY cycles later.
+EVENT_SPACING = 3 + 1 + (EVENT_CYCLE_READ - 1) + 2 + 2 * HW_CONFIG.HOST_READ_LATENCY
 
 
 def _hw_case(seed):
@@ -103,12 +107,15 @@ def _check(case, hw, ref, diffs):
     accepted = [c for c, *_ in hw["events"]]
     assert accepted == sorted(accepted)
     # Taken at its cycle, or before it when the run had already ended (the counter stops at
-    # the end); later only behind the event written just before it, or when it is due
-    # before the host can first write one: its clock read after the start sees the counter
-    # at 2, and the write lands event_lead cycles later.
+    # the end); later only behind the event written just before it (then exactly
+    # EVENT_SPACING after it), or when it is due before the host can first write one: its
+    # clock read after the start sees the counter at 2, and the write lands event_lead
+    # cycles later.
     for i, (event, cycle) in enumerate(zip(case.events, accepted)):
-        if i == 0 or event.cycle > accepted[i - 1] + 16:
+        if i == 0 or event.cycle >= accepted[i - 1] + EVENT_SPACING:
             assert cycle <= max(event.cycle, FIRST_EVENT)
+        else:
+            assert cycle <= max(event.cycle, accepted[i - 1] + EVENT_SPACING)
 
 
 @pytest.mark.parametrize("seed", HW_SEEDS)
