@@ -184,11 +184,18 @@ class ArrayDatapath(wiring.Component):
         sel = delayed(m, host.cluster, stages + HOST_PORT_LATENCY, name="read_sel")
         low = (len(flat) - 1).bit_length() // 2
         groups = [flat[g:g + (1 << low)] for g in range(0, len(flat), 1 << low)]
+        # Every group multiplexes with a select of its own, through a tree like the port's
+        # and then staged next to it: one select register for every group's multiplexer was
+        # a chip-wide net at 48 clusters (5.5 ns of routing, the medium size's critical path).
+        group_sels = [delayed(m, copy, HOST_PORT_LATENCY, name=f"read_sel_{g}", replica=True)
+                      for g, copy in enumerate(fan_out(m, host.cluster[:low], len(groups),
+                                                       name="read_sel_tree", stages=stages))
+                      ] if low else []
         picked = []
         for g, group in enumerate(groups):
             word = Signal.like(host.rdata, name=f"read_group_{g}")
             words = ValueArray(cl.host.rdata for cl in group)
-            m.d.sync += word.eq(words[sel[:low]] if low else words[0])
+            m.d.sync += word.eq(words[group_sels[g]] if low else words[0])
             picked.append(word)
         group_sel = delayed(m, sel[low:], ARRAY_READ_STAGES, name="read_group_sel")
         m.d.comb += [
