@@ -41,7 +41,7 @@ from hdl.counters import attach_counters
 from hdl.event_fifo import EventFIFO
 from hdl.events import EventEngine, EventLayout
 from hdl.links import ArrayHostLink, ControlBus
-from hdl.params import HOST_PORT_LATENCY, HarmonicConfig
+from hdl.params import HOST_PORT_LATENCY, MIN_PRECISION, HarmonicConfig
 
 __all__ = ["Control", "MAX_LEVELS", "COUNTER_WIDTHS", "STATUS"]
 
@@ -240,23 +240,46 @@ class Control(wiring.Component):
         m.d.sync += [level_up.eq(level + 1), next_p.eq(levels[level_up]),
                      more_levels.eq(level_up < n_levels)]
 
-        # The pass's precision and last cycle as registers: they change at least two cycles
-        # before a pass uses them (a block entry lies between), and comparing `k` with a
-        # register is shorter than with a sum.
+        # The pass's precision and the values of `k` that the comparisons below look for, as
+        # registers: they change at least two cycles before a pass uses them (a block entry
+        # lies between), and comparing `k` with a register is shorter than with a sum. Each
+        # is the value before the one it stands for (k + 1 == x is k == x - 1).
         pass_p = Signal(pw, init=c.pmax)
-        k_last = Signal.like(k, init=c.pmax + 1)
+        # The pass's last cycle, k_last = p + 1; a clear pass runs WRITE_STAGES cycles past
+        # its last write (hdl/params.py).
+        before_last = Signal.like(k, init=c.pmax)
         # The next pass's first read address leaves READ_LATENCY cycles before its cycle 0
-        # (the RAM's address and output registers), in the pass before or at block entry.
-        k_restart = Signal.like(k, init=c.pmax + 2 - c.READ_LATENCY)
-        # A clear pass runs WRITE_STAGES cycles past its last write (hdl/params.py).
-        # The nodes send bit k + 1 while k + 1 < p, i.e. k < p - 1: a register too (p changes
-        # at a level, at least a block entry before a pass), so that no adder runs in front
-        # of the comparison into the bus's `bit` (a critical path at 7.3 ns).
-        k_sends = Signal.like(k, init=c.schedule[0] - 1)
+        # (the RAM's address and output registers), in the pass before or at block entry:
+        # k_restart = p + 2 - READ_LATENCY.
+        before_restart = Signal.like(k, init=c.pmax + 1 - c.READ_LATENCY)
+        # The nodes send bit k + 1 while k + 1 < p.
+        before_sends = Signal.like(k, init=c.schedule[0] - 2)
         m.d.sync += [pass_p.eq(Mux(clearing, c.pmax, p)),
-                     k_last.eq(pass_p + 1 + Mux(clearing, c.WRITE_STAGES, 0)),
-                     k_restart.eq(pass_p + 2 - c.READ_LATENCY),
-                     k_sends.eq(p - 1)]
+                     before_last.eq(pass_p + Mux(clearing, c.WRITE_STAGES, 0)),
+                     before_restart.eq(pass_p + 1 - c.READ_LATENCY),
+                     before_sends.eq(p - 2)]
+
+        # The pass counter's comparisons as registers, each set from k's next value: 0 at a
+        # block entry and after a pass (every comparison's value at 0 is known: p >= 5), or
+        # k + 1 in a pass (compared through the registers above, which do not change in a
+        # pass). So no comparison of `k` runs into the strobes, the bus's write address or
+        # the FSM (the critical paths at 7.3-7.7 ns). The FSM asks for the next value by
+        # strobe: `k_zero` or `k_step`.
+        assert MIN_PRECISION >= 3 and decide_k > 0 and c.READ_LATENCY < MIN_PRECISION + 2
+        k_zero, k_step = Signal(), Signal()
+        at_zero = {"first": 1, "sending": 1, "last": 0, "deciding": 0, "writing": 0,
+                   "clear_tail": 0, "restart": 0}
+        k_is_first = Signal(name="k_is_first", init=1)
+        at_next = {"first": 0, "sending": k < before_sends, "last": k == before_last,
+                   "deciding": k == decide_k - 1, "writing": ~k_is_first,
+                   "clear_tail": k >= c.pmax + 1, "restart": k == before_restart}
+        k_is = {name: Signal(name=f"k_is_{name}", init=v) for name, v in at_zero.items()
+                if name != "first"}
+        k_is["first"] = k_is_first
+        with m.If(k_zero):
+            m.d.sync += [k.eq(0)] + [reg.eq(at_zero[name]) for name, reg in k_is.items()]
+        with m.Elif(k_step):
+            m.d.sync += [k.eq(k + 1)] + [reg.eq(at_next[name]) for name, reg in k_is.items()]
 
         m.d.comb += [
             bus.base.eq(base),
@@ -298,15 +321,36 @@ class Control(wiring.Component):
         def goto_block(b, row, col):
             return [block.eq(b), brow.eq(row), bcol.eq(col), base.eq(b * wpb)]
 
+        # The next block in raster order and "this is the last block" as registers, a cycle
+        # behind the block: moving on loads them, so no adder and no comparison of the block
+        # runs into the block registers, the base and the FSM (the decision -> the next
+        # block's row and base were critical paths at 7.6-7.7 ns). A block is left at least
+        # BLOCK_ENTER_CYCLES after it was entered.
+        up_block, up_row, up_col = Signal.like(block), Signal.like(brow), Signal.like(bcol)
+        up_base = Signal.like(base)
+        last_col = bcol == c.blocks[1] - 1
+        m.d.sync += [up_block.eq(block + 1), up_col.eq(Mux(last_col, 0, bcol + 1)),
+                     up_row.eq(Mux(last_col, brow + 1, brow)), up_base.eq(base + wpb)]
+
         def next_block():
-            last_col = bcol == c.blocks[1] - 1
-            return [block.eq(block + 1), bcol.eq(Mux(last_col, 0, bcol + 1)),
-                    brow.eq(Mux(last_col, brow + 1, brow)), base.eq(base + wpb)]
+            return [block.eq(up_block), bcol.eq(up_col), brow.eq(up_row), base.eq(up_base)]
 
         def start_sweep():
             return goto_block(0, 0, 0) + [sweep_changed.eq(0), sweep_stuck.eq(0)]
 
-        last_block = block == c.n_blocks - 1
+        last_block = Signal()
+        m.d.sync += last_block.eq(block == c.n_blocks - 1)
+
+        # The visit's iteration count compared as registers set with it (0 at block entry,
+        # +1 after each iteration): "some iteration done", "one done", "all I done".
+        its_some, its_one, its_all = Signal(), Signal(), Signal()
+
+        def its_reset():
+            return [its.eq(0), its_some.eq(0), its_one.eq(0), its_all.eq(0)]
+
+        def its_step():
+            return [its.eq(its + 1), its_some.eq(1), its_one.eq(~its_some),
+                    its_all.eq(its == c.iters - 1)]
 
         # -- event FIFOs: incoming, held raising, held lowering ----------------------------
         width = EventLayout(c).size
@@ -400,12 +444,12 @@ class Control(wiring.Component):
                     with m.Else():
                         m.d.comb += hold_lower.eq(1)
                 with m.Else():
-                    m.d.comb += bus.enter.eq(1)
-                    m.d.sync += [its.eq(0), k.eq(0)]
+                    m.d.comb += [bus.enter.eq(1), k_zero.eq(1)]
+                    m.d.sync += its_reset()
                     m.next = "E1"
             with m.State("E0"):                  # entry without event check (clear pass)
-                m.d.comb += [counting.eq(1), bus.enter.eq(1)]
-                m.d.sync += [its.eq(0), k.eq(0)]
+                m.d.comb += [counting.eq(1), bus.enter.eq(1), k_zero.eq(1)]
+                m.d.sync += its_reset()
                 m.next = "E1"
             for i in range(1, c.BLOCK_ENTER_CYCLES):
                 with m.State(f"E{i}"):
@@ -415,26 +459,26 @@ class Control(wiring.Component):
             # -- a pass: p + 2 cycles; the cycle after an iteration decides ----------------
             with m.State("PASS"):
                 m.d.comb += counting.eq(1)
-                decide = (k == decide_k) & (its != 0) & ~clearing
+                decide = k_is["deciding"] & its_some & ~clearing
                 # After the I-th iteration the pass runs on only until the decision: it must
                 # not write (a stable block may write, it writes back what it holds).
-                last = (its == c.iters) & ~clearing
+                last = its_all & ~clearing
                 m.d.comb += [
                     # The nodes send bit k + 1 next cycle (their send register); after
                     # the pass's last cycle comes the next iteration's bit 0.
-                    node.bit.eq(((k < k_sends) | (k == k_last)) & ~clearing),
-                    node.first.eq(k == 0),
+                    node.bit.eq((k_is["sending"] | k_is["last"]) & ~clearing),
+                    node.first.eq(k_is["first"]),
                     # Not in a clear pass's extra cycles, nor in the decision cycle of a
                     # pass that is cut there (a stable block's write, a no-op): its
                     # registered write would meet the next block's entry read.
-                    node.write.eq((k >= 2) & ~last & ~(clearing & (k >= c.pmax + 2))
+                    node.write.eq(k_is["writing"] & ~last & ~(clearing & k_is["clear_tail"])
                                   & ~(decide & ~self.changed)),
-                    bus.restart.eq(k == k_restart),
-                    node.latch.eq((k == 0) & (its != 0) & ~clearing),
-                    pass_start.eq((k == 0) & ~clearing),
+                    bus.restart.eq(k_is["restart"]),
+                    node.latch.eq(k_is["first"] & its_some & ~clearing),
+                    pass_start.eq(k_is["first"] & ~clearing),
                 ]
-                with m.If(k == k_last):
-                    m.d.sync += k.eq(0)
+                with m.If(k_is["last"]):
+                    m.d.comb += k_zero.eq(1)
                     with m.If(clearing):
                         # Clear pass done: next block, or the first level.
                         with m.If(last_block):
@@ -444,15 +488,15 @@ class Control(wiring.Component):
                             m.d.sync += next_block()
                             m.next = "E0"
                     with m.Else():
-                        m.d.sync += [its.eq(its + 1), block_iterations.eq(block_iterations + 1)]
+                        m.d.sync += its_step() + [block_iterations.eq(block_iterations + 1)]
                 with m.Else():
-                    m.d.sync += k.eq(k + 1)
+                    m.d.comb += k_step.eq(1)
                 with m.If(decide):
-                    with m.If(its == 1):
+                    with m.If(its_one):
                         m.d.sync += sample_stuck.eq(1)
                         with m.If(self.changed):
                             m.d.sync += sweep_changed.eq(1)
-                    with m.If(~self.changed | (its == c.iters)):
+                    with m.If(~self.changed | its_all):
                         m.d.comb += pass_cut.eq(1)
                         with m.If(last_block):
                             m.next = "SWEEP_END"
@@ -535,7 +579,8 @@ class Control(wiring.Component):
             # -- read-only pass over the robot's block (decision when stopped) ---------------
             with m.State("READ_SETUP"):
                 # Not counted: the robot's block and its base into the registers.
-                m.d.sync += [reading.eq(1), k.eq(0), block.eq(self.robot_block),
+                m.d.comb += k_zero.eq(1)
+                m.d.sync += [reading.eq(1), block.eq(self.robot_block),
                              brow.eq(self.robot_block // c.blocks[1]),
                              bcol.eq(self.robot_block % c.blocks[1]),
                              base.eq(bases[self.robot_block])]
@@ -548,13 +593,14 @@ class Control(wiring.Component):
                     m.d.comb += entry_strobes(i, 1)
                     m.next = f"READ_E{i + 1}" if i + 1 < c.BLOCK_ENTER_CYCLES else "READ_PASS"
             with m.State("READ_PASS"):
-                m.d.comb += [node.bit.eq(k < k_sends), node.first.eq(k == 0),
-                             pass_start.eq(k == 0)]
-                with m.If(k == k_last):
-                    m.d.sync += [k.eq(0), reading.eq(0)]
+                m.d.comb += [node.bit.eq(k_is["sending"]), node.first.eq(k_is["first"]),
+                             pass_start.eq(k_is["first"])]
+                with m.If(k_is["last"]):
+                    m.d.comb += k_zero.eq(1)
+                    m.d.sync += reading.eq(0)
                     m.next = "STOPPED"
                 with m.Else():
-                    m.d.sync += k.eq(k + 1)
+                    m.d.comb += k_step.eq(1)
             with m.State("STOPPED"):
                 m.next = "DONE"
                 with m.If(status == STATUS["idle"]):

@@ -129,26 +129,32 @@ class Decision(wiring.Component):
 
         # -- bit counter ------------------------------------------------------------------
         # `start` carries bit 0, so cycle 0 works on the inputs directly (k = 0, no borrow,
-        # empty windows) instead of on registers cleared one cycle earlier.
+        # empty windows) instead of on registers cleared one cycle earlier. The count is kept
+        # as what the streams need of it, each a register: the bits still to come after this
+        # one (`rem` = p - 1 - k), "the next cycle is the last" (`rem == 1`, a cycle ahead),
+        # "the windows fill up" (k < bits) and k's position in the window, one-hot. A
+        # comparison or an adder of a counter in front of `busy`, the windows and the
+        # snapshot enables were the critical paths (7.3 ns).
         busy = Signal()
-        k_reg = Signal(self.config.precision_width + 1)
-        p_reg = Signal(self.config.precision_width)
-        k = Mux(self.start, 0, k_reg)
-        p = Mux(self.start, self.precision, p_reg)
+        pw = self.config.precision_width
+        rem_reg = Signal(pw)
+        fill_reg = Signal()
+        at_reg = Signal(bits)
+        rem = Mux(self.start, self.precision - 1, rem_reg)
         active = Signal()
         last = Signal()
         filling = Signal()          # k < bits: windows fill up, every snapshot is taken
-        # "k + 1 == p" of the next cycle, as a register (the sum and comparison in front of
-        # `busy` were a critical path at 8.0 ns); at a start k = 0 and p = `precision`.
+        at = Signal(bits)           # one-hot: bit k of the window, while filling
         next_is_last = Signal()
         m.d.comb += [
             active.eq(self.start | busy),
             last.eq(active & Mux(self.start, self.precision <= 1, next_is_last)),
-            filling.eq(k < bits),
+            filling.eq(Mux(self.start, 1, fill_reg)),
+            at.eq(Mux(self.start, 1, at_reg)),
         ]
         with m.If(active):
-            m.d.sync += [k_reg.eq(k + 1), busy.eq(~last), p_reg.eq(p),
-                         next_is_last.eq((k + 2 == p) | (p == 0))]
+            m.d.sync += [busy.eq(~last), rem_reg.eq(rem - 1), next_is_last.eq(rem == 1),
+                         fill_reg.eq(filling & ~at[bits - 1]), at_reg.eq(at << 1)]
 
         # -- serial subtractors, windows, snapshots -------------------------------------------
         borrow = {X: Signal(name=f"borrow_{X}") for X in _NEIGHBOURS}
@@ -175,7 +181,7 @@ class Decision(wiring.Component):
             ]
             with m.If(filling):
                 m.d.comb += window_next[X].eq(
-                    Cat(*(Mux(k == i, diff[X], w_in[i]) for i in range(bits))))
+                    Cat(*(Mux(at[i], diff[X], w_in[i]) for i in range(bits))))
             with m.Else():
                 m.d.comb += window_next[X].eq(Cat(w_in[1:], diff[X]))
             borrow_next = (~x & h) | (~(x ^ h) & b_in)

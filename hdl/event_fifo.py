@@ -10,6 +10,12 @@ level -> ``r_rdy`` -> the hold decision -> a held FIFO's level enable, 8.6 ns on
 Here the flags are flip-flops set from the next level: "empty" and "full" next cycle follow
 from this cycle's flags, "one entry" and "one free slot" (also registers) and the two
 strobes, one LUT level after them.
+
+The head ``r_data`` is a register too: the control's next state reads a bit of it (the
+event's kind) in the cycle it decides to take it, and the LUT RAM's read behind the read
+pointer was the start of a critical path (8.0 ns). The register takes the entry after the head
+(read at a second pointer, ``consume + 1``, also a register) when the head is read, or the
+written word when it goes into an empty FIFO, or into one whose only entry is being read.
 """
 
 from __future__ import annotations
@@ -83,14 +89,22 @@ class EventFIFO(wiring.Component):
         r_port = storage.read_port(domain="comb")
         produce = Signal(range(depth))
         consume = Signal(range(depth))
+        after = Signal(range(depth), init=1 % depth)   # consume + 1: the entry after the head
+        head = Signal(self.width)                      # the entry at `consume`
         m.d.comb += [
             w_port.addr.eq(produce), w_port.data.eq(self.w_data), w_port.en.eq(do_write),
-            r_port.addr.eq(consume), self.r_data.eq(r_port.data),
+            r_port.addr.eq(after), self.r_data.eq(head),
         ]
         with m.If(do_write):
             m.d.sync += produce.eq(_incr(produce, depth))
         with m.If(do_read):
-            m.d.sync += consume.eq(_incr(consume, depth))
+            m.d.sync += [consume.eq(after), after.eq(_incr(after, depth))]
+        # The head next cycle: the written word if the FIFO is empty after this cycle's read,
+        # else the next entry on a read, else the same.
+        with m.If(do_write & Mux(do_read, one, ~r_rdy)):
+            m.d.sync += head.eq(self.w_data)
+        with m.Elif(do_read):
+            m.d.sync += head.eq(r_port.data)
 
         with m.If(do_write & ~do_read):
             m.d.sync += [level.eq(level + 1), r_rdy.eq(1), w_rdy.eq(~one_free),
