@@ -207,6 +207,8 @@ class Control(wiring.Component):
         bcol = Signal(range(max(2, c.blocks[1])))
         k = Signal(range(c.pmax + 3))            # cycle in a pass
         its = Signal(range(c.iters + 1))         # iterations done in this visit
+        # ... compared as registers set with it: "some done", "one done", "all I done".
+        its_some, its_one, its_all = Signal(), Signal(), Signal()
         sweep_changed = Signal()                 # a visit's first iteration or an event
         sweep_stuck = Signal()                   # Cvg of the sweep's first iterations
         sample_stuck = Signal()                  # this cycle: add the nodes' stuck flags
@@ -267,11 +269,18 @@ class Control(wiring.Component):
         # strobe: `k_zero` or `k_step`.
         assert MIN_PRECISION >= 3 and decide_k > 0 and c.READ_LATENCY < MIN_PRECISION + 2
         k_zero, k_step = Signal(), Signal()
-        at_zero = {"first": 1, "sending": 1, "last": 0, "deciding": 0, "writing": 0,
-                   "clear_tail": 0, "restart": 0}
+        # The decision cycle's registers include what else the decision depends on but the
+        # changed flag (the iteration count and the pass kind, which hold through a pass):
+        # `changed` meets them in one LUT on its way into the FSM (a critical path at 6.8 ns).
+        at_zero = {"first": 1, "sending": 1, "last": 0, "deciding": 0, "deciding_first": 0,
+                   "deciding_last": 0, "writing": 0, "clear_tail": 0, "restart": 0}
         k_is_first = Signal(name="k_is_first", init=1)
+        before_decide = (k == decide_k - 1) & ~clearing
         at_next = {"first": 0, "sending": k < before_sends, "last": k == before_last,
-                   "deciding": k == decide_k - 1, "writing": ~k_is_first,
+                   "deciding": before_decide & its_some,
+                   "deciding_first": before_decide & its_one,
+                   "deciding_last": before_decide & its_some & its_all,
+                   "writing": ~k_is_first,
                    "clear_tail": k >= c.pmax + 1, "restart": k == before_restart}
         k_is = {name: Signal(name=f"k_is_{name}", init=v) for name, v in at_zero.items()
                 if name != "first"}
@@ -341,10 +350,8 @@ class Control(wiring.Component):
         last_block = Signal()
         m.d.sync += last_block.eq(block == c.n_blocks - 1)
 
-        # The visit's iteration count compared as registers set with it (0 at block entry,
-        # +1 after each iteration): "some iteration done", "one done", "all I done".
-        its_some, its_one, its_all = Signal(), Signal(), Signal()
-
+        # The visit's iteration count's comparisons follow it (0 at block entry, +1 after
+        # each iteration).
         def its_reset():
             return [its.eq(0), its_some.eq(0), its_one.eq(0), its_all.eq(0)]
 
@@ -459,7 +466,8 @@ class Control(wiring.Component):
             # -- a pass: p + 2 cycles; the cycle after an iteration decides ----------------
             with m.State("PASS"):
                 m.d.comb += counting.eq(1)
-                decide = k_is["deciding"] & its_some & ~clearing
+                decide = k_is["deciding"]
+                cut = k_is["deciding_last"] | decide & ~self.changed
                 # After the I-th iteration the pass runs on only until the decision: it must
                 # not write (a stable block may write, it writes back what it holds).
                 last = its_all & ~clearing
@@ -491,18 +499,17 @@ class Control(wiring.Component):
                         m.d.sync += its_step() + [block_iterations.eq(block_iterations + 1)]
                 with m.Else():
                     m.d.comb += k_step.eq(1)
-                with m.If(decide):
-                    with m.If(its_one):
-                        m.d.sync += sample_stuck.eq(1)
-                        with m.If(self.changed):
-                            m.d.sync += sweep_changed.eq(1)
-                    with m.If(~self.changed | its_all):
-                        m.d.comb += pass_cut.eq(1)
-                        with m.If(last_block):
-                            m.next = "SWEEP_END"
-                        with m.Else():
-                            m.d.sync += next_block()
-                            m.next = "BOUNDARY"
+                with m.If(k_is["deciding_first"]):
+                    m.d.sync += sample_stuck.eq(1)
+                    with m.If(self.changed):
+                        m.d.sync += sweep_changed.eq(1)
+                with m.If(cut):
+                    m.d.comb += pass_cut.eq(1)
+                    with m.If(last_block):
+                        m.next = "SWEEP_END"
+                    with m.Else():
+                        m.d.sync += next_block()
+                        m.next = "BOUNDARY"
 
             # -- level: a new precision starts a rising phase ------------------------------
             with m.State("LEVEL"):

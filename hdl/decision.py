@@ -140,7 +140,6 @@ class Decision(wiring.Component):
         rem_reg = Signal(pw)
         fill_reg = Signal()
         at_reg = Signal(bits)
-        rem = Mux(self.start, self.precision - 1, rem_reg)
         active = Signal()
         last = Signal()
         filling = Signal()          # k < bits: windows fill up, every snapshot is taken
@@ -152,8 +151,12 @@ class Decision(wiring.Component):
             filling.eq(Mux(self.start, 1, fill_reg)),
             at.eq(Mux(self.start, 1, at_reg)),
         ]
+        # `rem - 1` and `rem == 1` by the start's two cases, so that no subtraction of the
+        # precision lies in front of another (a critical path at 6.8 ns).
         with m.If(active):
-            m.d.sync += [busy.eq(~last), rem_reg.eq(rem - 1), next_is_last.eq(rem == 1),
+            m.d.sync += [busy.eq(~last),
+                         rem_reg.eq(Mux(self.start, self.precision - 2, rem_reg - 1)),
+                         next_is_last.eq(Mux(self.start, self.precision == 2, rem_reg == 1)),
                          fill_reg.eq(filling & ~at[bits - 1]), at_reg.eq(at << 1)]
 
         # -- serial subtractors, windows, snapshots -------------------------------------------
