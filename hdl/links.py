@@ -214,7 +214,8 @@ class ArrayHostLink(wiring.Signature):
         Write strobe (ignored while the array is busy). Address, data and strobe reach the
         clusters through the port's tree, ``BUS_TREE_STAGES`` cycles later.
     rdata : In(18)
-        Word read at the ``cluster``/``addr`` of ``ARRAY_PORT_LATENCY`` (4) cycles before.
+        Word read at the ``cluster``/``addr`` of ``config.ARRAY_PORT_LATENCY`` cycles before (4
+        with one level of the tree).
     stuck : In(18)
         Stuck flags latched by the nodes of ``cluster`` after the last iteration
         (combinational from ``cluster``).
