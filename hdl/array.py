@@ -20,7 +20,7 @@ from amaranth.hdl import Cat, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.bus_tree import BusStage, delayed, fan_out, tree_fanout, tree_levels
+from hdl.bus_tree import BusStage, delayed, fan_out, tree_parents
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
@@ -117,15 +117,14 @@ class ArrayDatapath(wiring.Component):
         # The bus's tree (hdl/bus_tree.py): BUS_TREE_STAGES levels of one-register copies,
         # the last one copy per cluster (raster order), each fed by its parent copy.
         stages = self.config.BUS_TREE_STAGES
-        g = tree_fanout(len(flat), stages)
         level = [wiring.flipped(self.ctrl)]
-        for depth, count in enumerate(tree_levels(len(flat), stages), start=1):
+        for depth, parents in enumerate(tree_parents(len(flat), stages), start=1):
             copies = []
-            for q in range(count):
+            for q, up in enumerate(parents):
                 name = (f"bus_stage_{q // gc}_{q % gc}" if depth == stages
                         else f"bus_stage_l{depth}_{q}")
                 m.submodules[name] = stage = BusStage(self.config, stages=1)
-                wiring.connect(m, level[q // g], stage.i)
+                wiring.connect(m, level[up], stage.i)
                 copies.append(stage.o)
             level = copies
         for k, cl_k in enumerate(flat):

@@ -13,7 +13,7 @@ a tree of the same depth (:func:`fan_out`): at 48 clusters its write data was on
 the owner multiplexer to every RAM, 13 ns of routing.
 
 With ``BUS_TREE_STAGES > 1`` the copies form a tree over the clusters in raster order
-(:func:`tree_fanout`): each register of a level feeds at most ``g`` of the next, and the
+(:func:`tree_parents`): each register of a level feeds at most ``g`` of the next, and the
 last level has one copy per cluster.
 
 The copies are equal, and synthesis tools merge equal flip-flops (Yosys ``opt_merge``, XST's
@@ -31,7 +31,8 @@ from amaranth.lib.wiring import In, Out
 from hdl.links import ControlBus
 from hdl.params import HarmonicConfig
 
-__all__ = ["REPLICA_ATTRS", "COUNTER_INPUTS", "delayed", "tree_fanout", "tree_levels", "fan_out",
+__all__ = ["REPLICA_ATTRS", "COUNTER_INPUTS", "delayed", "tree_fanout", "tree_levels", "tree_parents",
+           "fan_out",
            "BusStage"]
 
 #: Attribute of the registers that must not be merged with their equal copies. XST honours
@@ -104,6 +105,13 @@ def tree_levels(leaves: int, stages: int) -> list[int]:
     return [-(-leaves // g ** (stages - j)) for j in range(1, stages + 1)]
 
 
+def tree_parents(leaves: int, stages: int) -> list[list[int]]:
+    """The tree's wiring: for each level (root's children first), the copy of the level
+    before that feeds each of its copies (the root is copy 0 of level 0)."""
+    g = tree_fanout(leaves, stages)
+    return [[q // g for q in range(count)] for count in tree_levels(leaves, stages)]
+
+
 def fan_out(m: Module, value, leaves: int, *, name: str, stages: int,
             leaf=None, replica: bool = True) -> list:
     """``leaves`` copies of ``value``, each ``stages`` registers of ``m`` later, through a tree.
@@ -132,13 +140,11 @@ def fan_out(m: Module, value, leaves: int, *, name: str, stages: int,
     """
     if stages == 0:
         return [value if leaf is None else leaf(k, value) for k in range(leaves)]
-    g = tree_fanout(leaves, stages)
     level = [value]
-    counts = tree_levels(leaves, stages)
-    for j, count in enumerate(counts, start=1):
+    for j, parents in enumerate(tree_parents(leaves, stages), start=1):
         regs = []
-        for q in range(count):
-            parent = level[q // g]
+        for q, up in enumerate(parents):
+            parent = level[up]
             src = leaf(q, parent) if (leaf is not None and j == stages) else parent
             reg = Signal.like(src, name=f"{name}_l{j}_{q}",
                               attrs=dict(REPLICA_ATTRS) if replica else {})
