@@ -234,13 +234,20 @@ class Control(wiring.Component):
         # would otherwise index the level file by a sum in front of `p` (8 LUT levels, the
         # critical path once the bus had its tree). The index `level + 1` is a register too
         # (the sum in front of the level file's multiplexer was a critical path at 7.9 ns).
-        # They follow `level` and the file two cycles late; the sweep end that reads them
-        # comes a block visit after either changes.
+        # The file's 16:1 multiplexer is two registered 4:1 stages (one was a critical path
+        # at 6.8 ns): the four entries whose index has the low bits of `level + 1`, then the
+        # one of them its high bits pick. They follow `level` and the file three cycles
+        # late; the sweep end that reads them comes a block visit after either changes.
         level_up = Signal(range(MAX_LEVELS + 1))
+        level_up_q = Signal.like(level_up)
+        next_quad = [Signal(pw, name=f"next_p_{j}") for j in range(MAX_LEVELS // 4)]
         next_p = Signal(pw)
         more_levels = Signal()
-        m.d.sync += [level_up.eq(level + 1), next_p.eq(levels[level_up]),
+        m.d.sync += [level_up.eq(level + 1), level_up_q.eq(level_up),
                      more_levels.eq(level_up < n_levels)]
+        m.d.sync += [q.eq(ValueArray(levels[4 * j + i] for i in range(4))[level_up[:2]])
+                     for j, q in enumerate(next_quad)]
+        m.d.sync += next_p.eq(ValueArray(next_quad)[level_up_q[2:]])
 
         # The pass's precision and the values of `k` that the comparisons below look for, as
         # registers: they change at least two cycles before a pass uses them (a block entry
@@ -384,6 +391,23 @@ class Control(wiring.Component):
             held_lower.w_en.eq(hold_lower_q), held_lower.w_data.eq(held_event),
         ]
 
+        # What a converged sweep end does, but for the stuck check, as registers, one of
+        # them set: its held FIFOs, the next level and the taint. None of them changes in a
+        # pass (holds and takes happen at block entries), and the sweep end follows a pass,
+        # so these registers, a cycle behind, hold the sweep end's values. The held FIFO's
+        # flag -> the sweep end's priority chain -> the FSM was a critical path at 6.8 ns.
+        after_sweep = {name: Signal(name=f"after_sweep_{name}") for name in
+                       ("raise", "lower", "none", "level", "restart", "incomplete")}
+        no_held = ~held_raise.r_rdy & ~held_lower.r_rdy
+        m.d.sync += [
+            after_sweep["raise"].eq(held_raise.r_rdy),
+            after_sweep["lower"].eq(~held_raise.r_rdy & held_lower.r_rdy),
+            after_sweep["none"].eq(no_held),
+            after_sweep["level"].eq(no_held & more_levels),
+            after_sweep["restart"].eq(no_held & ~more_levels & tainted),
+            after_sweep["incomplete"].eq(no_held & ~more_levels & ~tainted),
+        ]
+
         # -- event engine: read-modify-write of one node's words ---------------------------
         m.submodules.event_engine = engine = EventEngine(c)
         wiring.connect(m, wiring.flipped(self.ram), engine.ram)
@@ -522,28 +546,31 @@ class Control(wiring.Component):
                 m.d.comb += counting.eq(1)
                 m.d.sync += sweeps.eq(sweeps + 1)
                 stuck_now = sweep_stuck | sample_stuck & self.stuck
+                converged = ~sweep_changed
+                # The outcomes exclude each other (`after_sweep`): one condition each, no
+                # priority chain in front of the state and the registers they load.
                 with m.If(sweep_changed):
                     m.d.sync += start_sweep()
                     m.next = "BOUNDARY"
-                with m.Else():
+                with m.If(converged):
                     m.d.sync += stuck_any.eq(stuck_now)
-                    with m.If(held_raise.r_rdy):
-                        goto_held("RAISE")
-                    with m.Elif(held_lower.r_rdy):
-                        goto_held("LOWER")
-                    with m.Elif(~stuck_now):
-                        m.d.sync += status.eq(STATUS["complete"])
-                        m.next = "DONE"
-                    with m.Elif(more_levels):
-                        m.d.sync += [level.eq(level + 1), p.eq(next_p)]
-                        m.next = "LEVEL"
-                    with m.Elif(tainted):
-                        # Values came down from above: restart from zero, first level.
-                        m.d.sync += goto_block(0, 0, 0) + [clearing.eq(1), tainted.eq(0)]
-                        m.next = "E0"
-                    with m.Else():
-                        m.d.sync += status.eq(STATUS["incomplete"])
-                        m.next = "DONE"
+                with m.If(converged & after_sweep["raise"]):
+                    goto_held("RAISE")
+                with m.If(converged & after_sweep["lower"]):
+                    goto_held("LOWER")
+                with m.If(converged & after_sweep["none"] & ~stuck_now):
+                    m.d.sync += status.eq(STATUS["complete"])
+                    m.next = "DONE"
+                with m.If(converged & after_sweep["level"] & stuck_now):
+                    m.d.sync += [level.eq(level + 1), p.eq(next_p)]
+                    m.next = "LEVEL"
+                with m.If(converged & after_sweep["restart"] & stuck_now):
+                    # Values came down from above: restart from zero, first level.
+                    m.d.sync += goto_block(0, 0, 0) + [clearing.eq(1), tainted.eq(0)]
+                    m.next = "E0"
+                with m.If(converged & after_sweep["incomplete"] & stuck_now):
+                    m.d.sync += status.eq(STATUS["incomplete"])
+                    m.next = "DONE"
 
             # -- events: applied at a boundary, held ones at a converged sweep -------------
             with m.State("APPLY"):
@@ -570,13 +597,18 @@ class Control(wiring.Component):
 
             # -- done: the counters stop; an event restarts the run ------------------------
             with m.State("DONE"):
+                # The block registers and the sweep's flags start over in every cycle here
+                # (no state after DONE reads them before it sets them): the restart's
+                # condition does not run into their enables (the incoming FIFO's flag ->
+                # the restart -> the block registers was a critical path at 6.7 ns).
+                m.d.sync += start_sweep()
                 with m.If(incoming.r_rdy):
                     # Restart at this precision, rising or falling by the event's kind.
                     m.d.comb += [counting.eq(1)] + take(incoming)
                     m.d.sync += taken() + [rising.eq(head_raising), status.eq(STATUS["running"])]
                     with m.If(~head_raising):
                         m.d.sync += tainted.eq(1)
-                    m.d.sync += start_sweep()    # after `taken()`: the new sweep starts clean
+                    m.d.sync += sweep_changed.eq(0)   # after `taken()`: the sweep starts clean
                     m.next = "APPLY"
                 with m.Elif(self.start):
                     m.next = "START"

@@ -17,8 +17,8 @@ host/robot interface.
              | Border  |------------------+        window (robot node and its
              +---------+                           4 neighbours) -> Decision
 
-The robot's window (:mod:`hdl.window`) is three registered multiplexer stages (column band,
-row band, offsets) over the array's bits and the border nodes' bits, so the decision module
+The robot's window (:mod:`hdl.window`) is four registered multiplexer stages (column band,
+row band, row offset, column offset) over the array's bits and the border nodes' bits, so the decision module
 sees the five streams ``WINDOW_LATENCY`` cycles after the nodes do.
 """
 

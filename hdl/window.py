@@ -7,13 +7,18 @@ on the array's edges, border nodes. They are picked out of the *padded* matrix o
 corners are never a neighbour and read 0). The robot's node is ``(y + 1, x + 1)`` there.
 
 Picking 5 bits out of 4,900 in one multiplexer is a deep, wide tree; the window cuts it into
-three registered stages along the cluster grid, so that each stage is a small multiplexer::
+four registered stages along the cluster grid, so that each stage is a small multiplexer::
 
     stage 1  column band: the cols + 2 padded columns  x // cc * cc .. + cc + 1  (cc + 2 wide),
              one of grid_cols bands, for every padded row
     stage 2  row band: padded rows  y // cr * cr .. + cr + 1  of that band (cr + 2 high), one
              of grid_rows bands: a (cr + 2) x (cc + 2) patch
-    stage 3  the five bits at offsets (y % cr, x % cc) of the patch
+    stage 3  the patch's rows y % cr .. + 2 (the robot's row and the rows above and below it),
+             one of cr row offsets
+    stage 4  the five bits at column offset x % cc of those rows, one of cc offsets
+
+(stage 3 and 4 were one: an 18:1 multiplexer of the 12x18 design's 3x6 clusters, a critical
+path at 6.9 ns on the ECP5.)
 
 The selects (band indices and offsets) are registered from ``x`` and ``y`` one cycle before
 stage 1 uses them; they are static while the robot stays on its node. The streams come out
@@ -33,7 +38,7 @@ from hdl.position import divmod_tables
 __all__ = ["Window", "WINDOW_LATENCY"]
 
 #: Register stages between the nodes' bits and the window's outputs.
-WINDOW_LATENCY = 3
+WINDOW_LATENCY = 4
 
 
 class Window(wiring.Component):
@@ -116,19 +121,28 @@ class Window(wiring.Component):
         off_x2, off_y2 = Signal.like(off_x), Signal.like(off_y)
         m.d.sync += [off_x2.eq(off_x1), off_y2.eq(off_y1)]
 
-        # -- stage 3: the five streams at the robot's offsets ------------------------------
-        def pick(dy, dx):
-            """Bit (off_y + 1 + dy, off_x + 1 + dx) of the patch."""
-            options = ValueArray(
-                ValueArray(patch[(oy + 1 + dy) * (cc + 2) + ox + 1 + dx] for ox in range(cc))
-                for oy in range(cr))
-            return options[off_y2][off_x2]
+        # -- stage 3: the three patch rows around the robot's row -------------------------
+        rows = []
+        for dy in (-1, 0, 1):
+            options = ValueArray(patch[(oy + 1 + dy) * (cc + 2): (oy + 2 + dy) * (cc + 2)]
+                                 for oy in range(cr))
+            sig = Signal(cc + 2, name=f"window_row_{dy + 1}")
+            m.d.sync += sig.eq(options[off_y2])
+            rows.append(sig)
+        off_x3 = Signal.like(off_x)
+        m.d.sync += off_x3.eq(off_x2)
 
+        # -- stage 4: the five streams at the robot's column offset ------------------------
+        def pick(row, dx):
+            """Bit off_x + 1 + dx of a patch row."""
+            return ValueArray(row[ox + 1 + dx] for ox in range(cc))[off_x3]
+
+        north, here, south = rows
         m.d.sync += [
-            self.h.eq(pick(0, 0)),
-            self.n.eq(pick(-1, 0)),
-            self.s.eq(pick(1, 0)),
-            self.w.eq(pick(0, -1)),
-            self.e.eq(pick(0, 1)),
+            self.h.eq(pick(here, 0)),
+            self.n.eq(pick(north, 0)),
+            self.s.eq(pick(south, 0)),
+            self.w.eq(pick(here, -1)),
+            self.e.eq(pick(here, 1)),
         ]
         return m
