@@ -145,7 +145,11 @@ class EventEngine(wiring.Component):
             port = staged
         m.d.comb += [ram.cluster.eq(ev.cluster), ram.addr.eq(port[0]), ram.we.eq(port[1]),
                      ram.wdata.eq(port[2])]
-        node_bit = rdata.bit_select(ev.bit, 1)
+        # The node's bit as a one-hot mask, a register loaded with `ev`: the read word's bit
+        # is an AND-OR with it and the write's merge uses it as is (`ev.bit`, a 6.9 ns net
+        # and the 18:1 bit select behind it were the 24x36 design's critical path, 11.5 ns).
+        mask = Signal(RAM_WIDTH)
+        node_bit = (rdata & mask).any()
 
         # -- the node's new bit in word `word` (the table of the module docstring) ---------
         word = Signal(range(wpb + 1))            # word offset of the next write
@@ -172,7 +176,6 @@ class EventEngine(wiring.Component):
                 m.d.comb += pattern.eq(~is_flag & upper)
             with m.Case(EVENT_CODES["clear_obstacle"]):
                 m.d.comb += pattern.eq(0)
-        mask = Const(1, RAM_WIDTH) << ev.bit
 
         # -- the sequence (module docstring, Timing): cycle t of the event -----------------
         # The RAM sees at t + 1 + d what is set at t. Reads are set at even t, writes at odd
@@ -218,7 +221,8 @@ class EventEngine(wiring.Component):
             # The event and its first address load in every idle cycle, not only at a take:
             # the take (the control's state and the event FIFO's head) then enables two
             # registers, not every bit of `ev` and `addr` (a critical path at 8.5 ns).
-            m.d.sync += [ev.eq(self.event), addr.eq(self.event.top)]
+            m.d.sync += [ev.eq(self.event), addr.eq(self.event.top),
+                         mask.eq(Const(1, RAM_WIDTH) << self.event.bit)]
             with m.If(self.take):
                 m.d.sync += [busy.eq(1), t.eq(1)]
         with m.Else():
