@@ -542,10 +542,17 @@ class Control(wiring.Component):
                 m.next = "BOUNDARY"
 
             # -- sweep end: converged? held events, completion, next level -----------------
+            # Two cycles (SWEEP_END_CYCLES): the last visit's stuck flags come through the OR
+            # tree into `sweep_stuck` in the first, and the second decides from registers
+            # only (the tree's output -> the outcome -> the FSM in one cycle was a critical
+            # path at 6.8 ns).
             with m.State("SWEEP_END"):
                 m.d.comb += counting.eq(1)
                 m.d.sync += sweeps.eq(sweeps + 1)
-                stuck_now = sweep_stuck | sample_stuck & self.stuck
+                m.next = "SWEEP_NEXT"
+            with m.State("SWEEP_NEXT"):
+                m.d.comb += counting.eq(1)
+                stuck_now = sweep_stuck
                 converged = ~sweep_changed
                 # The outcomes exclude each other (`after_sweep`): one condition each, no
                 # priority chain in front of the state and the registers they load.

@@ -26,13 +26,17 @@ Stage 1 (cycle ``p``)
 Stage 2 (cycle ``p + 1``)
     The largest ``m = a'^2 + b'^2`` is always ``max(E', W')^2 + max(N', S')^2``, reached by
     the triangle that pairs the larger horizontal and the larger vertical difference, so two
-    comparators replace the four squares and their comparisons, ties included:
+    comparators replace the four squares and their comparisons, ties included. The three
+    comparisons ``E' >= W'``, ``E' > W'``, ``N' >= S'`` and the negations ``-W'``, ``-N'``
+    are registered.
+Stage 3 (cycle ``p + 2``)
     ``triangle = N' >= S' ? (E' >= W' ? 0 : 1) : (E' > W' ? 3 : 2)``; ``dx`` is ``E'`` or
     ``-W'``, ``dy`` is ``-N'`` or ``S'`` (registered, with ``done``).
 
-Latency: ``done`` is high in cycle ``start + p + 2`` (:data:`DECISION_LATENCY` = 3 cycles
-after the cycle carrying the last bit), i.e. in the first cycle of the next ``p + 2``-cycle
-iteration; a new stream may start in any cycle after the last bit of the previous one.
+Latency: ``done`` is high in cycle ``start + p + 3`` (:data:`DECISION_LATENCY` = 4 cycles
+after the cycle carrying the last bit), i.e. in the second cycle of the next ``p + 2``-cycle
+iteration. A new stream may start ``p + 2`` cycles after the last one started (the array's
+iteration), not sooner: the freshness of a decision is read at stage 3.
 """
 
 from __future__ import annotations
@@ -46,8 +50,8 @@ from .params import DECISION_BITS, HarmonicConfig
 __all__ = ["Decision", "DECISION_LATENCY"]
 
 #: Cycles from the cycle carrying the last bit (``p - 1``) to the cycle in which ``done`` is
-#: high: ``done`` is high in cycle ``start + p + 2``.
-DECISION_LATENCY = 3
+#: high: ``done`` is high in cycle ``start + p + 3``.
+DECISION_LATENCY = 4
 
 #: Neighbours in the order of the triangles (E,N), (N,W), (W,S), (S,E).
 _NEIGHBOURS = "ENWS"
@@ -234,24 +238,32 @@ class Decision(wiring.Component):
             m.d.sync += [norm[X].eq(Mux(positive[X], chosen[X], 0)) for X in _NEIGHBOURS]
             m.d.sync += any_positive.eq(Cat(*positive.values()).any())
 
-        # -- stage 2: triangle and direction ------------------------------------------------
-        fire2 = Signal()
-        m.d.sync += [fire2.eq(fire1), self.done.eq(fire2)]
+        # -- stage 2: the comparisons, and the negated differences ---------------------------
+        # Registered apart from the choice (stage 3): the comparators' carry chains and the
+        # multiplexers behind them were a critical path at 7.0 ns.
+        fire2, fire3 = Signal(), Signal()
+        m.d.sync += [fire2.eq(fire1), fire3.eq(fire2), self.done.eq(fire3)]
         E, N, W, S = (norm[X] for X in _NEIGHBOURS)
-        ge_ew = Signal()
-        gt_ew = Signal()
-        ge_ns = Signal()
-        m.d.comb += [ge_ew.eq(E >= W), gt_ew.eq(E > W), ge_ns.eq(N >= S)]
+        ge_ew, gt_ew, ge_ns = Signal(), Signal(), Signal()
+        any_positive2 = Signal()
+        dx_e, dx_w = Signal.like(self.dx), Signal.like(self.dx)
+        dy_n, dy_s = Signal.like(self.dy), Signal.like(self.dy)
+        with m.If(fire2):
+            m.d.sync += [ge_ew.eq(E >= W), gt_ew.eq(E > W), ge_ns.eq(N >= S),
+                         any_positive2.eq(any_positive),
+                         dx_e.eq(E), dx_w.eq(-W), dy_n.eq(-N), dy_s.eq(S)]
+
+        # -- stage 3: triangle and direction ------------------------------------------------
         # The triangle that pairs the larger of E', W' with the larger of N', S' has the
         # largest m; among equal ones the first in (E,N), (N,W), (W,S), (S,E) order.
         use_e = Mux(ge_ns, ge_ew, gt_ew)
         triangle = Mux(ge_ns, Mux(ge_ew, 0, 1), Mux(gt_ew, 3, 2))
-        with m.If(fire2):
+        with m.If(fire3):
             m.d.sync += [
-                self.valid.eq(any_positive),
+                self.valid.eq(any_positive2),
                 self.triangle.eq(triangle),
-                self.dx.eq(Mux(use_e, E, -W)),
-                self.dy.eq(Mux(ge_ns, -N, S)),
+                self.dx.eq(Mux(use_e, dx_e, dx_w)),
+                self.dy.eq(Mux(ge_ns, dy_n, dy_s)),
             ]
 
         # -- freshness: a position write makes the decision in flight and the last one stale
@@ -260,7 +272,7 @@ class Decision(wiring.Component):
             m.d.sync += in_flight.eq(self.start_fresh & ~self.moved)
         with m.Elif(self.moved):
             m.d.sync += in_flight.eq(0)
-        with m.If(fire2):
+        with m.If(fire3):
             m.d.sync += self.fresh.eq(in_flight & ~self.moved)
         with m.Elif(self.moved):
             m.d.sync += self.fresh.eq(0)

@@ -365,8 +365,9 @@ class HarmonicConfig:
         meanwhile (it is only cut short when the visit ends), so only a visit's last
         iteration pays for the pipeline."""
         return 1 + self.BUS_LATENCY + self.flag_latency
-    #: Cycles at the end of a sweep (converged? stuck? next level?).
-    SWEEP_END_CYCLES = 1
+    #: Cycles at the end of a sweep (converged? stuck? next level?): the last visit's stuck
+    #: flags reach the control's register in the first, the second decides (``hdl/control.py``).
+    SWEEP_END_CYCLES = 2
     #: Cycles to change precision level.
     LEVEL_CYCLES = 1
     #: Cycles to move one incoming event to a held-event FIFO.

@@ -193,7 +193,7 @@ def test_rtl_named(p, values):
     cases = [(p, *values)]
     rtl, latency = rtl_run(cases)
     assert rtl == golden(cases)
-    assert latency == [p + 2]
+    assert latency == [p + DECISION_LATENCY - 1]
 
 
 @pytest.mark.parametrize("values", NAMED_WIDE.values(), ids=NAMED_WIDE.keys())
@@ -201,7 +201,7 @@ def test_rtl_named_wide(values):
     cases = [(255, *values)]
     rtl, latency = rtl_run(cases)
     assert rtl == golden(cases)
-    assert latency == [255 + 2]
+    assert latency == [255 + DECISION_LATENCY - 1]
 
 
 @pytest.mark.parametrize("p,count", [(8, 400), (32, 300), (255, 200)])
@@ -211,7 +211,7 @@ def test_rtl_random(p, count):
     gaps = [rng.choice((0, 0, 0, 1, 2, 5)) for _ in cases]
     rtl, latency = rtl_run(cases, gaps=gaps)
     assert rtl == golden(cases)
-    assert latency == [p + 2] * count
+    assert latency == [p + DECISION_LATENCY - 1] * count
 
 
 def test_rtl_mixed_precisions():
@@ -221,7 +221,7 @@ def test_rtl_mixed_precisions():
     cases = [_random_case(rng, rng.choice(ps)) for _ in range(250)]
     rtl, latency = rtl_run(cases)
     assert rtl == golden(cases)
-    assert latency == [case[0] + 2 for case in cases]
+    assert latency == [case[0] + DECISION_LATENCY - 1 for case in cases]
 
 
 @pytest.mark.parametrize("bits", [1, 4, 7])

@@ -274,15 +274,18 @@ def test_golden_and_hardware_loops_equal_with_a_hidden_obstacle():
     world = free.copy()
     world[2, 9] = world[3, 4] = False
     config = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(2, 3), pmax=32)
-    # Speed 2.8: the robot sees the second obstacle before the array first converges (the
-    # property below depends on the bus's timing: at 3.0 it came at the convergence once the
-    # host's reads took a cycle more).
+    # Speed 2.8: the robot sees both obstacles while the array computes (the property below
+    # depends on the design's timing: at 3.0 the second came at the convergence once the
+    # host's reads took a cycle more; since the decision's and the sweep end's extra cycles
+    # the array still runs when the robot arrives).
     [(run, final, hw)] = _loops(config, [(world, free, (13, 4), (1, 1), 2.8, 3.0)], "icarus")
     assert run.reached and len(run.events) == 2
-    # The events came while the array ran, and the design confirmed their cycles.
-    assert all(e.cycle < run.first_convergence for e in run.events)
+    # The events came while the array ran (it may still run when the robot arrives: no first
+    # convergence), the robot moved while it ran, and the design confirmed the events' cycles.
+    running_until = run.first_convergence if run.first_convergence is not None else run.time
+    assert all(e.cycle < running_until for e in run.events)
     assert hw["checked_event_cycles"] == 2
-    assert any(s.cycle < run.first_convergence for s in run.samples[1:])
+    assert any(s.cycle < running_until for s in run.samples[1:])
     _assert_loop_equal(run, final, hw)
 
 
