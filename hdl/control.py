@@ -14,7 +14,8 @@ Sequence of a run (the FSM's states)::
     LEVEL      1 cycle: precision = schedule[level], a rising phase, the first sweep
     BOUNDARY   before every visit: a due event is applied (raising, rising phase) or held
                (HOLD_CYCLES); with none left, this cycle is E0 of the visit
-    SWEEP_END  1 cycle: converged? then held events, completion, next level or restart
+    SWEEP_END, SWEEP_NEXT   SWEEP_END_CYCLES = 2: the last visit's stuck flags into a
+               register, then converged? held events, completion, next level or restart
     HELD_RAISE, HELD_LOWER   held events applied at a converged sweep, one after the other
     DONE       counters stop; an event restarts the run at the current precision
     READ_SETUP .. READ_PASS  when stopped: one read-only pass over the robot's block
@@ -393,8 +394,8 @@ class Control(wiring.Component):
 
         # What a converged sweep end does, but for the stuck check, as registers, one of
         # them set: its held FIFOs, the next level and the taint. None of them changes in a
-        # pass (holds and takes happen at block entries), and the sweep end follows a pass,
-        # so these registers, a cycle behind, hold the sweep end's values. The held FIFO's
+        # pass (holds and takes happen at block entries) or in SWEEP_END, and SWEEP_NEXT
+        # follows them, so these registers, a cycle behind, hold its values. The held FIFO's
         # flag -> the sweep end's priority chain -> the FSM was a critical path at 6.8 ns.
         after_sweep = {name: Signal(name=f"after_sweep_{name}") for name in
                        ("raise", "lower", "none", "level", "restart", "incomplete")}
