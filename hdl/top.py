@@ -18,7 +18,8 @@ host/robot interface.
              +---------+                           4 neighbours) -> Decision
 
 The robot's window (:mod:`hdl.window`) is four registered multiplexer stages (column band,
-row band, row offset, column offset) over the array's bits and the border nodes' bits, so the decision module
+row band, row offset, column offset) over the array's bits and the border nodes' bits and a
+register stage by the decision, so the decision module
 sees the five streams ``WINDOW_LATENCY`` cycles after the nodes do.
 """
 

@@ -7,7 +7,8 @@ on the array's edges, border nodes. They are picked out of the *padded* matrix o
 corners are never a neighbour and read 0). The robot's node is ``(y + 1, x + 1)`` there.
 
 Picking 5 bits out of 4,900 in one multiplexer is a deep, wide tree; the window cuts it into
-four registered stages along the cluster grid, so that each stage is a small multiplexer::
+four registered stages along the cluster grid, so that each stage is a small multiplexer, and
+registers the five streams once more, at the decision's end::
 
     stage 1  column band: the cols + 2 padded columns  x // cc * cc .. + cc + 1  (cc + 2 wide),
              one of grid_cols bands, for every padded row
@@ -16,6 +17,8 @@ four registered stages along the cluster grid, so that each stage is a small mul
     stage 3  the patch's rows y % cr .. + 2 (the robot's row and the rows above and below it),
              one of cr row offsets
     stage 4  the five bits at column offset x % cc of those rows, one of cc offsets
+    stage 5  the five streams again: the stages before sit by the array's bits, the decision
+             module elsewhere (one 5.2 ns net between them at 24x36, 5.3 ns at 12x18)
 
 (stage 3 and 4 were one: an 18:1 multiplexer of the 12x18 design's 3x6 clusters, a critical
 path at 6.9 ns on the ECP5.)
@@ -38,7 +41,7 @@ from hdl.position import divmod_tables
 __all__ = ["Window", "WINDOW_LATENCY"]
 
 #: Register stages between the nodes' bits and the window's outputs.
-WINDOW_LATENCY = 4
+WINDOW_LATENCY = 5
 
 
 class Window(wiring.Component):
@@ -138,11 +141,15 @@ class Window(wiring.Component):
             return ValueArray(row[ox + 1 + dx] for ox in range(cc))[off_x3]
 
         north, here, south = rows
+        picked = {name: Signal(name=f"window_{name}") for name in "hnswe"}
         m.d.sync += [
-            self.h.eq(pick(here, 0)),
-            self.n.eq(pick(north, 0)),
-            self.s.eq(pick(south, 0)),
-            self.w.eq(pick(here, -1)),
-            self.e.eq(pick(here, 1)),
+            picked["h"].eq(pick(here, 0)),
+            picked["n"].eq(pick(north, 0)),
+            picked["s"].eq(pick(south, 0)),
+            picked["w"].eq(pick(here, -1)),
+            picked["e"].eq(pick(here, 1)),
         ]
+
+        # -- stage 5: the streams registered again, for the placer to put by the decision --
+        m.d.sync += [getattr(self, name).eq(bit) for name, bit in picked.items()]
         return m
