@@ -553,7 +553,6 @@ class Control(wiring.Component):
                 m.next = "SWEEP_NEXT"
             with m.State("SWEEP_NEXT"):
                 m.d.comb += counting.eq(1)
-                stuck_now = sweep_stuck
                 converged = ~sweep_changed
                 # The outcomes exclude each other (`after_sweep`): one condition each, no
                 # priority chain in front of the state and the registers they load.
@@ -561,22 +560,22 @@ class Control(wiring.Component):
                     m.d.sync += start_sweep()
                     m.next = "BOUNDARY"
                 with m.If(converged):
-                    m.d.sync += stuck_any.eq(stuck_now)
+                    m.d.sync += stuck_any.eq(sweep_stuck)
                 with m.If(converged & after_sweep["raise"]):
                     goto_held("RAISE")
                 with m.If(converged & after_sweep["lower"]):
                     goto_held("LOWER")
-                with m.If(converged & after_sweep["none"] & ~stuck_now):
+                with m.If(converged & after_sweep["none"] & ~sweep_stuck):
                     m.d.sync += status.eq(STATUS["complete"])
                     m.next = "DONE"
-                with m.If(converged & after_sweep["level"] & stuck_now):
+                with m.If(converged & after_sweep["level"] & sweep_stuck):
                     m.d.sync += [level.eq(level + 1), p.eq(next_p)]
                     m.next = "LEVEL"
-                with m.If(converged & after_sweep["restart"] & stuck_now):
+                with m.If(converged & after_sweep["restart"] & sweep_stuck):
                     # Values came down from above: restart from zero, first level.
                     m.d.sync += goto_block(0, 0, 0) + [clearing.eq(1), tainted.eq(0)]
                     m.next = "E0"
-                with m.If(converged & after_sweep["incomplete"] & stuck_now):
+                with m.If(converged & after_sweep["incomplete"] & sweep_stuck):
                     m.d.sync += status.eq(STATUS["incomplete"])
                     m.next = "DONE"
 
