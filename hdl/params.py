@@ -93,10 +93,10 @@ ARRAY_READ_STAGES = 1
 BUS_TREE_FANOUT = 16
 #: A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's selects and
 #: the top's robot-block compare in cycle c + POSITION_LATENCY (``hdl/top.py``: the host's
-#: register, the register after the position module, then the selects' and the compare's
-#: registers): a pass whose first bit the nodes send in cycle D uses it if
-#: c + POSITION_LATENCY <= D.
-POSITION_LATENCY = 3
+#: register, the register after the position module, then the window's two select registers,
+#: ``hdl.window.SELECT_LATENCY``, and the compare's two): a pass whose first bit the nodes
+#: send in cycle D uses it if c + POSITION_LATENCY <= D.
+POSITION_LATENCY = 4
 
 
 def arithmetic_schedule(pmax: int, levels: int = DEFAULT_LEVELS,

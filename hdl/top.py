@@ -38,7 +38,7 @@ from hdl.decision import Decision
 from hdl.host import HostBus, HostInterface
 from hdl.params import POSITION_LATENCY, HarmonicConfig
 from hdl.position import Position, divmod_tables
-from hdl.window import WINDOW_LATENCY, Window
+from hdl.window import SELECT_LATENCY, WINDOW_LATENCY, Window
 
 __all__ = ["HarmonicTop", "WINDOW_LATENCY"]
 
@@ -237,9 +237,11 @@ class HarmonicTop(wiring.Component):
             window.west.eq(border.west), window.east.eq(border.east),
             window.x.eq(rp_x), window.y.eq(rp_y),
         ]
-        # Registered: the block changes at least five cycles (E0 .. E4) before a pass starts.
-        here = Signal()
-        m.d.sync += here.eq(rp_inside & (rp_block == ctl.block))
+        # Registered as often as the window's selects, so that a pass takes a position write
+        # in both or in neither (POSITION_LATENCY); the block changes at least five cycles
+        # (E0 .. E4) before a pass starts.
+        here = delayed(m, rp_inside & (rp_block == ctl.block), SELECT_LATENCY,
+                       name="robot_here")
         # The window runs in step with the nodes: the control's pass strobes and `bit` go
         # through as many registers as the bus's tree.
         pass_start = delayed(m, ctl.pass_start, tree, name="window_pass_start")

@@ -23,9 +23,12 @@ registers the five streams once more, at the decision's end::
 (stage 3 and 4 were one: an 18:1 multiplexer of the 12x18 design's 3x6 clusters, a critical
 path at 6.9 ns on the ECP5.)
 
-The selects (band indices and offsets) are registered from ``x`` and ``y`` one cycle before
-stage 1 uses them; they are static while the robot stays on its node. The streams come out
-:data:`WINDOW_LATENCY` cycles after the nodes send them.
+The selects (band indices and offsets) are registered from ``x`` and ``y``, then once more,
+the column band as a copy for every group of ``cr`` padded rows, next to the rows it selects
+(one register driving every row's stage 1 was a chip-wide net, 12.2 ns of routing at 24x36):
+stage 1 uses them :data:`SELECT_LATENCY` cycles after ``x`` and ``y``. They are static while
+the robot stays on its node. The streams come out :data:`WINDOW_LATENCY` cycles after the
+nodes send them.
 """
 
 from __future__ import annotations
@@ -35,13 +38,17 @@ from amaranth.hdl import Cat, Const, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from hdl.bus_tree import REPLICA_ATTRS
 from hdl.params import HarmonicConfig
 from hdl.position import divmod_tables
 
-__all__ = ["Window", "WINDOW_LATENCY"]
+__all__ = ["Window", "WINDOW_LATENCY", "SELECT_LATENCY"]
 
 #: Register stages between the nodes' bits and the window's outputs.
 WINDOW_LATENCY = 5
+#: Register stages between ``x``, ``y`` and the selects of stage 1 (a position's part of
+#: ``hdl.params.POSITION_LATENCY``).
+SELECT_LATENCY = 2
 
 
 class Window(wiring.Component):
@@ -61,7 +68,8 @@ class Window(wiring.Component):
     west, east : In(rows)
         Bits of the border nodes left and right of the array.
     x, y : In
-        Robot's node in the block (column, row).
+        Robot's node in the block (column, row); a pass uses them if they were set
+        :data:`SELECT_LATENCY` cycles before the nodes send its first bit.
     h, n, e, s, w : Out(1)
         Registered: the streams of the robot's node and of its northern, eastern, southern
         and western neighbours, :data:`WINDOW_LATENCY` cycles after ``bits``.
@@ -106,16 +114,24 @@ class Window(wiring.Component):
         x_band, x_off = divmod_tables(self.x, cc, C)
         y_band, y_off = divmod_tables(self.y, cr, R)
         m.d.sync += [band_x.eq(x_band), off_x.eq(x_off), band_y.eq(y_band), off_y.eq(y_off)]
+        # The column band once more, a copy per group of cr padded rows; the others in step.
+        groups = (R + 2 + cr - 1) // cr
+        # Equal copies: marked so that synthesis does not merge them back into one (hdl.bus_tree).
+        band_x_copy = [Signal.like(band_x, name=f"window_band_x_{g}", attrs=dict(REPLICA_ATTRS))
+                       for g in range(groups)]
+        off_x0, off_y0, band_y0 = Signal.like(off_x), Signal.like(off_y), Signal.like(band_y)
+        m.d.sync += [copy.eq(band_x) for copy in band_x_copy]
+        m.d.sync += [off_x0.eq(off_x), off_y0.eq(off_y), band_y0.eq(band_y)]
 
         # -- stage 1: column band of every padded row --------------------------------------
         cols = []
         for r, row in enumerate(padded):
             bands = ValueArray(Cat(*row[j * cc: j * cc + cc + 2]) for j in range(gc))
             sig = Signal(cc + 2, name=f"window_cols_{r}")
-            m.d.sync += sig.eq(bands[band_x])
+            m.d.sync += sig.eq(bands[band_x_copy[r // cr]])
             cols.append(sig)
         off_x1, off_y1, band_y1 = Signal.like(off_x), Signal.like(off_y), Signal.like(band_y)
-        m.d.sync += [off_x1.eq(off_x), off_y1.eq(off_y), band_y1.eq(band_y)]
+        m.d.sync += [off_x1.eq(off_x0), off_y1.eq(off_y0), band_y1.eq(band_y0)]
 
         # -- stage 2: row band of those columns: a (cr + 2) x (cc + 2) patch ---------------
         bands = ValueArray(Cat(*cols[i * cr: i * cr + cr + 2]) for i in range(gr))
