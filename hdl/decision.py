@@ -21,22 +21,24 @@ Stream (``p`` cycles, ``k = 0 .. p-1``)
     and ``16 * bits`` snapshot bits, independent of ``p`` (the paper's module grows as 3p).
 Stage 1 (cycle ``p``)
     ``dX`` is positive when its final borrow is 0 and some bit was 1. The winning snapshot
-    is the latest one among the positive differences; its windows, masked to 0 where the
-    difference is not positive, are the four ``d'`` (registered).
+    is the latest one among the positive differences (registered, one flag per snapshot).
 Stage 2 (cycle ``p + 1``)
+    The winner's windows, masked to 0 where the difference is not positive, are the four
+    ``d'`` (registered).
+Stage 3 (cycle ``p + 2``)
     The largest ``m = a'^2 + b'^2`` is always ``max(E', W')^2 + max(N', S')^2``, reached by
     the triangle that pairs the larger horizontal and the larger vertical difference, so two
     comparators replace the four squares and their comparisons, ties included. The three
     comparisons ``E' >= W'``, ``E' > W'``, ``N' >= S'`` and the negations ``-W'``, ``-N'``
     are registered.
-Stage 3 (cycle ``p + 2``)
+Stage 4 (cycle ``p + 3``)
     ``triangle = N' >= S' ? (E' >= W' ? 0 : 1) : (E' > W' ? 3 : 2)``; ``dx`` is ``E'`` or
     ``-W'``, ``dy`` is ``-N'`` or ``S'`` (registered, with ``done``).
 
-Latency: ``done`` is high in cycle ``start + p + 3`` (:data:`DECISION_LATENCY` = 4 cycles
-after the cycle carrying the last bit), i.e. in the second cycle of the next ``p + 2``-cycle
+Latency: ``done`` is high in cycle ``start + p + 4`` (:data:`DECISION_LATENCY` = 5 cycles
+after the cycle carrying the last bit), i.e. in the third cycle of the next ``p + 2``-cycle
 iteration. A new stream may start ``p + 2`` cycles after the last one started (the array's
-iteration), not sooner: the freshness of a decision is read at stage 3.
+iteration), not sooner: stage 2 reads the snapshots in cycle ``p + 1``.
 """
 
 from __future__ import annotations
@@ -50,8 +52,8 @@ from .params import DECISION_BITS, HarmonicConfig
 __all__ = ["Decision", "DECISION_LATENCY"]
 
 #: Cycles from the cycle carrying the last bit (``p - 1``) to the cycle in which ``done`` is
-#: high: ``done`` is high in cycle ``start + p + 3``.
-DECISION_LATENCY = 4
+#: high: ``done`` is high in cycle ``start + p + 4``.
+DECISION_LATENCY = 5
 
 #: Neighbours in the order of the triangles (E,N), (N,W), (W,S), (S,E).
 _NEIGHBOURS = "ENWS"
@@ -211,69 +213,74 @@ class Decision(wiring.Component):
             with m.Elif(snap[Y]):
                 m.d.sync += rel.eq(0)
 
-        # -- stage 1: latest snapshot among the positive differences ------------------------
-        fire1 = Signal()
-        m.d.sync += fire1.eq(last)
+        # -- stage 1: the latest snapshot among the positive differences --------------------
+        # Which snapshot wins, registered apart from taking it (stage 2): the winner's logic
+        # and the snapshot multiplexer behind it were a critical path at 6.5 ns. The
+        # snapshots and `positive` hold through stage 2 (the next stream starts at p + 2).
+        fire1, fire2, fire3, fire4 = Signal(), Signal(), Signal(), Signal()
+        m.d.sync += [fire1.eq(last), fire2.eq(fire1), fire3.eq(fire2), fire4.eq(fire3),
+                     self.done.eq(fire4)]
         winner = {X: Signal(name=f"winner_{X}") for X in _NEIGHBOURS}
-        chosen = {Y: Signal(bits, name=f"chosen_{Y}") for Y in _NEIGHBOURS}
         for X in _NEIGHBOURS:
             latest = Const(1)
             for Y in _NEIGHBOURS:
                 if Y != X:
                     latest = latest & (later[X, Y] | ~positive[Y])
-            m.d.comb += winner[X].eq(positive[X] & latest)
-        # Priority E, N, W, S; equally recent snapshots are equal, so any winner will do.
-        with m.If(winner["E"]):
-            m.d.comb += [chosen[Y].eq(snapshot["E"][Y]) for Y in _NEIGHBOURS]
-        with m.Elif(winner["N"]):
-            m.d.comb += [chosen[Y].eq(snapshot["N"][Y]) for Y in _NEIGHBOURS]
-        with m.Elif(winner["W"]):
-            m.d.comb += [chosen[Y].eq(snapshot["W"][Y]) for Y in _NEIGHBOURS]
-        with m.Else():
-            m.d.comb += [chosen[Y].eq(snapshot["S"][Y]) for Y in _NEIGHBOURS]
+            with m.If(fire1):
+                m.d.sync += winner[X].eq(positive[X] & latest)
 
+        # -- stage 2: the winner's snapshot, masked to the positive differences --------------
+        # Equally recent snapshots are equal, so when several win, their OR is any of them;
+        # no winner (no positive difference) gives 0.
         norm = {X: Signal(bits, name=f"norm_{X}") for X in _NEIGHBOURS}
         any_positive = Signal()
-        with m.If(fire1):
-            m.d.sync += [norm[X].eq(Mux(positive[X], chosen[X], 0)) for X in _NEIGHBOURS]
+        with m.If(fire2):
+            for Y in _NEIGHBOURS:
+                chosen = Const(0, bits)
+                for X in _NEIGHBOURS:
+                    chosen = chosen | Mux(winner[X], snapshot[X][Y], 0)
+                m.d.sync += norm[Y].eq(Mux(positive[Y], chosen, 0))
             m.d.sync += any_positive.eq(Cat(*positive.values()).any())
 
-        # -- stage 2: the comparisons, and the negated differences ---------------------------
-        # Registered apart from the choice (stage 3): the comparators' carry chains and the
+        # -- stage 3: the comparisons, and the negated differences ---------------------------
+        # Registered apart from the choice (stage 4): the comparators' carry chains and the
         # multiplexers behind them were a critical path at 7.0 ns.
-        fire2, fire3 = Signal(), Signal()
-        m.d.sync += [fire2.eq(fire1), fire3.eq(fire2), self.done.eq(fire3)]
         E, N, W, S = (norm[X] for X in _NEIGHBOURS)
         ge_ew, gt_ew, ge_ns = Signal(), Signal(), Signal()
-        any_positive2 = Signal()
+        any_positive3 = Signal()
         dx_e, dx_w = Signal.like(self.dx), Signal.like(self.dx)
         dy_n, dy_s = Signal.like(self.dy), Signal.like(self.dy)
-        with m.If(fire2):
+        with m.If(fire3):
             m.d.sync += [ge_ew.eq(E >= W), gt_ew.eq(E > W), ge_ns.eq(N >= S),
-                         any_positive2.eq(any_positive),
+                         any_positive3.eq(any_positive),
                          dx_e.eq(E), dx_w.eq(-W), dy_n.eq(-N), dy_s.eq(S)]
 
-        # -- stage 3: triangle and direction ------------------------------------------------
+        # -- stage 4: triangle and direction ------------------------------------------------
         # The triangle that pairs the larger of E', W' with the larger of N', S' has the
         # largest m; among equal ones the first in (E,N), (N,W), (W,S), (S,E) order.
         use_e = Mux(ge_ns, ge_ew, gt_ew)
         triangle = Mux(ge_ns, Mux(ge_ew, 0, 1), Mux(gt_ew, 3, 2))
-        with m.If(fire3):
+        with m.If(fire4):
             m.d.sync += [
-                self.valid.eq(any_positive2),
+                self.valid.eq(any_positive3),
                 self.triangle.eq(triangle),
                 self.dx.eq(Mux(use_e, dx_e, dx_w)),
                 self.dy.eq(Mux(ge_ns, dy_n, dy_s)),
             ]
 
         # -- freshness: a position write makes the decision in flight and the last one stale
+        # The next stream may start in stage 3's cycle (p + 2) and take `in_flight`: stage 3
+        # hands the flag on to stage 4 (`fresh_next`), which a position write clears too.
         in_flight = Signal()
         with m.If(self.start):
             m.d.sync += in_flight.eq(self.start_fresh & ~self.moved)
         with m.Elif(self.moved):
             m.d.sync += in_flight.eq(0)
+        fresh_next = Signal()
         with m.If(fire3):
-            m.d.sync += self.fresh.eq(in_flight & ~self.moved)
+            m.d.sync += fresh_next.eq(in_flight & ~self.moved)
+        with m.If(fire4):
+            m.d.sync += self.fresh.eq(fresh_next & ~self.moved)
         with m.Elif(self.moved):
             m.d.sync += self.fresh.eq(0)
         return m

@@ -111,8 +111,10 @@ def test_decide_grid_rejects():
 def rtl_run(cases, *, config=CONFIG, bits=DECISION_BITS, gaps=None, abort=()):
     """Stream ``cases`` = [(p, v, vE, vN, vW, vS)] back to back through one simulation.
 
-    ``gaps[i]`` idle cycles follow case ``i`` (default 0). A case whose index is in ``abort``
-    is cut off after half of its bits by the next start (it must produce no ``done``).
+    ``gaps[i]`` idle cycles follow case ``i`` (default 0), at least as many as make the next
+    start an array iteration (``iteration_cycles(p)``) after this one, the module's contract.
+    A case whose index is in ``abort`` is cut off after half of its bits by the next start (it
+    must produce no ``done``).
     Returns ``[(valid, triangle, dx, dy)]`` (triangle -1 when not valid) of the completed
     cases and the latency of each (cycles from its start to its ``done``).
     """
@@ -143,6 +145,8 @@ def rtl_run(cases, *, config=CONFIG, bits=DECISION_BITS, gaps=None, abort=()):
                     ctx.set(port, (x >> k) & 1)
                 await step()
             ctx.set(dut.start, 0)
+            if i not in abort:
+                gap = max(gap, config.iteration_cycles(p) - p)
             for _ in range(gap):
                 ctx.set(dut.precision, (1 << config.precision_width) - 1)  # sampled at start only
                 await step()
