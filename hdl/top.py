@@ -288,12 +288,16 @@ class HarmonicTop(wiring.Component):
         # iteration starts there speculatively); only a pass that goes on is read, so the
         # robot never gets a decision made of the streams that follow the visit.
         # The `bit` strobe as the nodes take it; they send the bit a cycle later (their send
-        # register). The decision's start is a register (it selects in every serial stage of
-        # the decision module): it is set a cycle ahead from the stage before.
+        # register). It is read in the pass's cycle 3 (start[2]): a pass that goes on sends
+        # bit 4 next at every precision (p >= MIN_PRECISION = 5), a pass cut at its first
+        # cycle sends nothing. A later cycle would miss the passes of p = 5 (their last bit
+        # strobe is cycle 3). The decision's start is a register (it selects in every serial
+        # stage of the decision module), WINDOW_LATENCY - 4 registers after that flag.
         sending = delayed(m, ctl.bus.node.bit, tree, name="window_bit",
                           replica=True)
-        decision_start = Signal()
-        m.d.sync += decision_start.eq(start[-2] & sending)
+        goes_on = Signal()
+        m.d.sync += goes_on.eq(start[2] & sending)
+        decision_start = delayed(m, goes_on, WINDOW_LATENCY - 4, name="decision_start")
         m.d.comb += [
             decision.start.eq(decision_start),
             decision.start_fresh.eq(clean[-1]),

@@ -11,7 +11,7 @@ from amaranth.sim import Simulator
 
 from cases import cli_run
 from hdl.host import REGISTERS
-from hdl.params import HarmonicConfig
+from hdl.params import MIN_PRECISION, HarmonicConfig
 from hdl.top import HarmonicTop
 from sim import golden
 from sim.hardware.amaranth_host import amaranth_session
@@ -235,6 +235,27 @@ def test_decisions_are_readable_when_the_golden_loop_says():
             for ready, d in filter(None, made)]
     rtl = _rtl_decision_changes(config, problem, rx, ry, r.cycles)
     assert len(gold) > 10
+    assert rtl == gold
+
+
+def test_decisions_at_the_lowest_precision_are_readable():
+    """The passes of the lowest precision (``p = MIN_PRECISION``) give their decisions too, at
+    the counter values the golden loop says: the top reads whether a pass goes on in a cycle
+    every precision sends in (a later one lost every decision of p = 5)."""
+    config = HarmonicConfig(array=(6, 6), cluster=(3, 6), blocks=(1, 2), pmax=8,
+                            schedule=(MIN_PRECISION, 8), iters=2)
+    free = generators.random_obstacles(6, 12, 0.15, seed=2).free
+    ys, xs = np.nonzero(free)
+    problem = golden.prepare(free, [(int(xs[-1]), int(ys[-1]))], config)
+    rx, ry = cell_centre(int(xs[0])), cell_centre(int(ys[0]))
+    made = []
+    model = golden.GoldenModel(config, problem, on_pass=lambda m, b, pad, c: made.append(
+        (m.precision, pass_decision(config, b, pad, c, m.precision, rx, ry))))
+    r = model.run()
+    decided = [(p, ready, d) for p, made_p in made if made_p for ready, d in [made_p]]
+    gold = [(ready, int(d.valid), d.triangle if d.valid else 0) for _, ready, d in decided]
+    assert sum(p == MIN_PRECISION for p, _, _ in decided) >= 3
+    rtl = _rtl_decision_changes(config, problem, rx, ry, r.cycles)
     assert rtl == gold
 
 
