@@ -47,6 +47,7 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from .bus_tree import REPLICA_ATTRS
 from .params import DECISION_BITS, HarmonicConfig
 
 __all__ = ["Decision", "DECISION_LATENCY"]
@@ -71,14 +72,18 @@ class Decision(wiring.Component):
 
     Members
     -------
-    start : In(1)
-        High in the cycle that carries bit 0 of the streams; ``precision`` is sampled then.
-        A start while a stream is running restarts the module.
+    arm : In(1)
+        High in the cycle before the one that carries bit 0 of the streams (the *start*);
+        ``precision`` and ``start_fresh`` are sampled in the start's cycle. A start while a
+        stream is running restarts the module. The module registers ``arm`` into a copy of
+        the start for the bit counter and one for each neighbour's stage (``start`` selects
+        in every serial stage: one register driving all was a critical path, 8.4 ns with
+        7.4 ns of routing at 12x18).
     precision : In(config.precision_width)
         Bits ``p`` per stream, ``1 .. pmax`` (0 behaves as 1).
     h, e, n, w, s : In(1)
         Bit ``k`` of the node's own value and of its east, north, west and south neighbours
-        in cycle ``start + k``, LSB first.
+        in cycle ``start + k`` (the start is the cycle after ``arm``), LSB first.
     valid : Out(1)
         Some difference is positive (the node is not a local maximum).
     triangle : Out(2)
@@ -111,7 +116,7 @@ class Decision(wiring.Component):
         self.config = config
         self.bits = bits
         super().__init__({
-            "start":     In(1),
+            "arm":       In(1),
             "precision": In(config.precision_width),
             "h":         In(1),
             "e":         In(1),
@@ -134,36 +139,45 @@ class Decision(wiring.Component):
         stream = {"E": self.e, "N": self.n, "W": self.w, "S": self.s}
 
         # -- bit counter ------------------------------------------------------------------
-        # `start` carries bit 0, so cycle 0 works on the inputs directly (k = 0, no borrow,
+        # The start carries bit 0, so cycle 0 works on the inputs directly (k = 0, no borrow,
         # empty windows) instead of on registers cleared one cycle earlier. The count is kept
         # as what the streams need of it, each a register: the bits still to come after this
         # one (`rem` = p - 1 - k), "the next cycle is the last" (`rem == 1`, a cycle ahead),
         # "the windows fill up" (k < bits) and k's position in the window, one-hot. A
         # comparison or an adder of a counter in front of `busy`, the windows and the
         # snapshot enables were the critical paths (7.3 ns).
-        busy = Signal()
+        # The start and `busy` as copies, and what they select: one for the counter, one for
+        # each neighbour's stage (equal copies, kept apart in synthesis: hdl.bus_tree).
+        start = {key: Signal(name=f"start_{key}", attrs=dict(REPLICA_ATTRS))
+                 for key in ("count", *_NEIGHBOURS)}
+        m.d.sync += [copy.eq(self.arm) for copy in start.values()]
+        busy = {key: Signal(name=f"busy_{key}", attrs=dict(REPLICA_ATTRS))
+                for key in ("count", *_NEIGHBOURS)}
         pw = self.config.precision_width
         rem_reg = Signal(pw)
         fill_reg = Signal()
         at_reg = Signal(bits)
-        active = Signal()
+        active = {key: Signal(name=f"active_{key}") for key in start}
+        # k < bits: windows fill up, every snapshot is taken
+        filling = {key: Signal(name=f"filling_{key}") for key in start}
+        # one-hot: bit k of the window, while filling
+        at = {key: Signal(bits, name=f"at_{key}") for key in start}
         last = Signal()
-        filling = Signal()          # k < bits: windows fill up, every snapshot is taken
-        at = Signal(bits)           # one-hot: bit k of the window, while filling
         next_is_last = Signal()
-        m.d.comb += [
-            active.eq(self.start | busy),
-            last.eq(active & Mux(self.start, self.precision <= 1, next_is_last)),
-            filling.eq(Mux(self.start, 1, fill_reg)),
-            at.eq(Mux(self.start, 1, at_reg)),
-        ]
+        go = start["count"]
+        for key in start:
+            m.d.comb += [active[key].eq(start[key] | busy[key]),
+                         filling[key].eq(Mux(start[key], 1, fill_reg)),
+                         at[key].eq(Mux(start[key], 1, at_reg))]
+        m.d.comb += last.eq(active["count"] & Mux(go, self.precision <= 1, next_is_last))
         # `rem - 1` and `rem == 1` by the start's two cases, so that no subtraction of the
         # precision lies in front of another (a critical path at 6.8 ns).
-        with m.If(active):
-            m.d.sync += [busy.eq(~last),
-                         rem_reg.eq(Mux(self.start, self.precision - 2, rem_reg - 1)),
-                         next_is_last.eq(Mux(self.start, self.precision == 2, rem_reg == 1)),
-                         fill_reg.eq(filling & ~at[bits - 1]), at_reg.eq(at << 1)]
+        with m.If(active["count"]):
+            m.d.sync += [copy.eq(~last) for copy in busy.values()]
+            m.d.sync += [rem_reg.eq(Mux(go, self.precision - 2, rem_reg - 1)),
+                         next_is_last.eq(Mux(go, self.precision == 2, rem_reg == 1)),
+                         fill_reg.eq(filling["count"] & ~at["count"][bits - 1]),
+                         at_reg.eq(at["count"] << 1)]
 
         # -- serial subtractors, windows, snapshots -------------------------------------------
         borrow = {X: Signal(name=f"borrow_{X}") for X in _NEIGHBOURS}
@@ -182,20 +196,20 @@ class Decision(wiring.Component):
         h = self.h
         for X in _NEIGHBOURS:
             x = stream[X]
-            b_in = Mux(self.start, 0, borrow[X])
-            w_in = Mux(self.start, 0, window[X])
+            b_in = Mux(start[X], 0, borrow[X])
+            w_in = Mux(start[X], 0, window[X])
             m.d.comb += [
                 diff[X].eq(x ^ h ^ b_in),
-                snap[X].eq(active & (filling | diff[X])),
+                snap[X].eq(active[X] & (filling[X] | diff[X])),
             ]
-            with m.If(filling):
+            with m.If(filling[X]):
                 m.d.comb += window_next[X].eq(
-                    Cat(*(Mux(at[i], diff[X], w_in[i]) for i in range(bits))))
+                    Cat(*(Mux(at[X][i], diff[X], w_in[i]) for i in range(bits))))
             with m.Else():
                 m.d.comb += window_next[X].eq(Cat(w_in[1:], diff[X]))
             borrow_next = (~x & h) | (~(x ^ h) & b_in)
-            nonzero_next = Mux(self.start, 0, nonzero[X]) | diff[X]
-            with m.If(active):
+            nonzero_next = Mux(start[X], 0, nonzero[X]) | diff[X]
+            with m.If(active[X]):
                 m.d.sync += [
                     borrow[X].eq(borrow_next),
                     nonzero[X].eq(nonzero_next),
@@ -272,7 +286,7 @@ class Decision(wiring.Component):
         # The next stream may start in stage 3's cycle (p + 2) and take `in_flight`: stage 3
         # hands the flag on to stage 4 (`fresh_next`), which a position write clears too.
         in_flight = Signal()
-        with m.If(self.start):
+        with m.If(go):
             m.d.sync += in_flight.eq(self.start_fresh & ~self.moved)
         with m.Elif(self.moved):
             m.d.sync += in_flight.eq(0)

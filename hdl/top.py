@@ -248,13 +248,30 @@ class HarmonicTop(wiring.Component):
         pass_cut = delayed(m, ctl.pass_cut, tree, name="window_pass_cut")
         start = Signal(WINDOW_LATENCY)
         m.d.sync += start.eq(Cat(pass_start & here, start[:-1]))
+        # The decision cycle of a visit's last iteration also raises pass_start (a next
+        # iteration starts there speculatively); only a pass that goes on is read, so the
+        # robot never gets a decision made of the streams that follow the visit.
+        # The `bit` strobe as the nodes take it; they send the bit a cycle later (their send
+        # register). It is read in the pass's cycle 3 (start[2]): a pass that goes on sends
+        # bit 4 next at every precision (p >= MIN_PRECISION = 5), a pass cut at its first
+        # cycle sends nothing. A later cycle would miss the passes of p = 5 (their last bit
+        # strobe is cycle 3). The decision registers its start (copies of it: it selects in
+        # every serial stage) from `arm`, a cycle ahead: WINDOW_LATENCY - 5 registers after
+        # that flag; the top's own copy, `decision_start`, marks the decision in flight.
+        sending = delayed(m, ctl.bus.node.bit, tree, name="window_bit",
+                          replica=True)
+        goes_on = Signal()
+        m.d.sync += goes_on.eq(start[2] & sending)
+        arm = delayed(m, goes_on, WINDOW_LATENCY - 5, name="decision_arm")
+        decision_start = Signal()
+        m.d.sync += decision_start.eq(arm)
         # A pass cut after a visit's last iteration (its speculative start, hdl/control.py)
         # gives no decision: its cut, delayed like its start, marks the decision in flight,
         # and only unmarked ones are kept for the host.
         cut = Signal(WINDOW_LATENCY)
         m.d.sync += cut.eq(Cat(pass_cut, cut[:-1]))
         spoilt = Signal()
-        with m.If(decision.start):
+        with m.If(decision_start):
             m.d.sync += spoilt.eq(0)
         with m.If(cut[-1]):
             m.d.sync += spoilt.eq(1)
@@ -284,22 +301,8 @@ class HarmonicTop(wiring.Component):
             m.d.sync += [decisions.eq(decisions + 1), dir_valid.eq(decision.valid),
                          dir_triangle.eq(decision.triangle), dir_dx.eq(decision.dx),
                          dir_dy.eq(decision.dy)]
-        # The decision cycle of a visit's last iteration also raises pass_start (a next
-        # iteration starts there speculatively); only a pass that goes on is read, so the
-        # robot never gets a decision made of the streams that follow the visit.
-        # The `bit` strobe as the nodes take it; they send the bit a cycle later (their send
-        # register). It is read in the pass's cycle 3 (start[2]): a pass that goes on sends
-        # bit 4 next at every precision (p >= MIN_PRECISION = 5), a pass cut at its first
-        # cycle sends nothing. A later cycle would miss the passes of p = 5 (their last bit
-        # strobe is cycle 3). The decision's start is a register (it selects in every serial
-        # stage of the decision module), WINDOW_LATENCY - 4 registers after that flag.
-        sending = delayed(m, ctl.bus.node.bit, tree, name="window_bit",
-                          replica=True)
-        goes_on = Signal()
-        m.d.sync += goes_on.eq(start[2] & sending)
-        decision_start = delayed(m, goes_on, WINDOW_LATENCY - 4, name="decision_start")
         m.d.comb += [
-            decision.start.eq(decision_start),
+            decision.arm.eq(arm),
             decision.start_fresh.eq(clean[-1]),
             decision.moved.eq(moved),
             host.dir_fresh.eq(dir_fresh),

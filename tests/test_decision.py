@@ -122,36 +122,31 @@ def rtl_run(cases, *, config=CONFIG, bits=DECISION_BITS, gaps=None, abort=()):
     gaps = gaps or [0] * len(cases)
     starts, dones = [], []
 
-    async def testbench(ctx):
-        cycle = 0
+    # The inputs of every cycle: (start, precision, h, e, n, w, s); the module is armed a
+    # cycle before each start. The first cycle is idle, so that the first start is armed.
+    idle = (0, (1 << config.precision_width) - 1, 0, 0, 0, 0, 0)  # precision: at start only
+    inputs = [idle]
+    for i, ((p, v, *neigh), gap) in enumerate(zip(cases, gaps)):
+        if i not in abort:
+            starts.append((len(inputs), p))
+        for k in range(max(1, p // 2) if i in abort else p):
+            inputs.append((int(k == 0), p, *((x >> k) & 1 for x in (v, *neigh))))
+        if i not in abort:
+            gap = max(gap, config.iteration_cycles(p) - p)
+        inputs += [idle] * gap
+    inputs += [idle] * (DECISION_LATENCY + 2)
 
-        async def step():
-            nonlocal cycle
+    async def testbench(ctx):
+        for cycle, (_, p, *stream) in enumerate(inputs):
+            ctx.set(dut.arm, cycle + 1 < len(inputs) and inputs[cycle + 1][0])
+            ctx.set(dut.precision, p)
+            for port, bit in zip((dut.h, dut.e, dut.n, dut.w, dut.s), stream):
+                ctx.set(port, bit)
             if ctx.get(dut.done):
                 valid = ctx.get(dut.valid)
                 dones.append((cycle, (bool(valid), ctx.get(dut.triangle) if valid else -1,
                                       ctx.get(dut.dx), ctx.get(dut.dy))))
             await ctx.tick()
-            cycle += 1
-
-        for i, ((p, v, *neigh), gap) in enumerate(zip(cases, gaps)):
-            if i not in abort:
-                starts.append((cycle, p))
-            ctx.set(dut.precision, p)
-            for k in range(max(1, p // 2) if i in abort else p):
-                ctx.set(dut.start, k == 0)
-                ctx.set(dut.h, (v >> k) & 1)
-                for port, x in zip((dut.e, dut.n, dut.w, dut.s), neigh):
-                    ctx.set(port, (x >> k) & 1)
-                await step()
-            ctx.set(dut.start, 0)
-            if i not in abort:
-                gap = max(gap, config.iteration_cycles(p) - p)
-            for _ in range(gap):
-                ctx.set(dut.precision, (1 << config.precision_width) - 1)  # sampled at start only
-                await step()
-        for _ in range(DECISION_LATENCY + 2):
-            await step()
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)
@@ -293,8 +288,8 @@ def _fresh_run(start_fresh, moved_at, p=8):
 
     async def testbench(ctx):
         ctx.set(dut.precision, p)
-        for cycle in range(p + DECISION_LATENCY + 6):
-            ctx.set(dut.start, cycle == 0)
+        for cycle in range(-1, p + DECISION_LATENCY + 6):
+            ctx.set(dut.arm, cycle == -1)
             ctx.set(dut.start_fresh, start_fresh if cycle == 0 else 0)
             ctx.set(dut.h, 0)
             ctx.set(dut.e, 1)
