@@ -321,7 +321,12 @@ class Control(wiring.Component):
             self.pass_cut.eq(pass_cut),
         ]
 
+        # `cycles` counts while the status is "running" (from the first clear cycle to the
+        # sweep end that stops the run) and in the cycle in which DONE takes an event: the
+        # status register, not an OR of the counting states (the FSM state -> that OR -> the
+        # counter's 48 enables was a critical path at 7.16 ns, 4 levels, 12x18).
         counting = Signal()                      # this cycle counts in `cycles`
+        m.d.comb += counting.eq(status == STATUS["running"])
         with m.If(counting):
             m.d.sync += cycles.eq(cycles + 1)
 
@@ -463,7 +468,6 @@ class Control(wiring.Component):
 
             # -- block entry (clear passes and visits) -------------------------------------
             with m.State("BOUNDARY"):
-                m.d.comb += counting.eq(1)
                 with m.If(incoming.r_rdy & rising & head_raising):
                     m.d.comb += take(incoming)
                     m.d.sync += taken()
@@ -480,17 +484,16 @@ class Control(wiring.Component):
                     m.d.sync += its_reset()
                     m.next = "E1"
             with m.State("E0"):                  # entry without event check (clear pass)
-                m.d.comb += [counting.eq(1), bus.enter.eq(1), k_zero.eq(1)]
+                m.d.comb += [bus.enter.eq(1), k_zero.eq(1)]
                 m.d.sync += its_reset()
                 m.next = "E1"
             for i in range(1, c.BLOCK_ENTER_CYCLES):
                 with m.State(f"E{i}"):
-                    m.d.comb += [counting.eq(1)] + entry_strobes(i, ~clearing)
+                    m.d.comb += entry_strobes(i, ~clearing)
                     m.next = f"E{i + 1}" if i + 1 < c.BLOCK_ENTER_CYCLES else "PASS"
 
             # -- a pass: p + 2 cycles; the cycle after an iteration decides ----------------
             with m.State("PASS"):
-                m.d.comb += counting.eq(1)
                 decide = k_is["deciding"]
                 cut = k_is["deciding_last"] | decide & ~self.changed
                 # After the I-th iteration the pass runs on only until the decision: it must
@@ -538,7 +541,6 @@ class Control(wiring.Component):
 
             # -- level: a new precision starts a rising phase ------------------------------
             with m.State("LEVEL"):
-                m.d.comb += counting.eq(1)
                 m.d.sync += start_sweep() + [rising.eq(1)]
                 m.next = "BOUNDARY"
 
@@ -548,11 +550,9 @@ class Control(wiring.Component):
             # only (the tree's output -> the outcome -> the FSM in one cycle was a critical
             # path at 6.8 ns).
             with m.State("SWEEP_END"):
-                m.d.comb += counting.eq(1)
                 m.d.sync += sweeps.eq(sweeps + 1)
                 m.next = "SWEEP_NEXT"
             with m.State("SWEEP_NEXT"):
-                m.d.comb += counting.eq(1)
                 converged = ~sweep_changed
                 # The outcomes exclude each other (`after_sweep`): one condition each, no
                 # priority chain in front of the state and the registers they load.
@@ -581,20 +581,18 @@ class Control(wiring.Component):
 
             # -- events: applied at a boundary, held ones at a converged sweep -------------
             with m.State("APPLY"):
-                m.d.comb += counting.eq(1)
                 with m.If(engine.done):
                     m.next = "BOUNDARY"
             for kind, source, rising_after in (("RAISE", held_raise, 1),
                                                ("LOWER", held_lower, 0)):
                 with m.State(f"HELD_{kind}"):
                     # The take: `source.r_en` is `in_held[kind]`, below.
-                    m.d.comb += [counting.eq(1), engine.take.eq(1)]
+                    m.d.comb += engine.take.eq(1)
                     m.d.sync += taken()
                     if not rising_after:
                         m.d.sync += tainted.eq(1)
                     m.next = f"APPLY_HELD_{kind}"
                 with m.State(f"APPLY_HELD_{kind}"):
-                    m.d.comb += counting.eq(1)
                     with m.If(engine.done & source.r_rdy):
                         goto_held(kind)
                     with m.Elif(engine.done):

@@ -190,7 +190,10 @@ class HarmonicTop(wiring.Component):
                      at_kind.eq(in_kind), at_block.eq(event_pos.block),
                      lx.eq(event_pos.local_x), ly.eq(event_pos.local_y)]
         ev_valid = Signal()
-        ev_inside = Signal()
+        # "A valid event inside the map" as one register: the FIFO's write is it and `w_rdy`
+        # (the valid and the inside flags -> the write -> the FIFO's flags -> `w_rdy` was a
+        # critical path at 6.45 ns, 4 levels, 12x18).
+        ev_wanted = Signal()
         ev = Signal.like(ctl.event)
         # Flag-word address of every block: constants, so the event carries its address
         # (no product between the FIFO and the RAMs).
@@ -205,7 +208,7 @@ class HarmonicTop(wiring.Component):
         cluster_of_col, bit_of_col = divmod_tables(lx, cc, C)
         m.d.sync += [
             ev_valid.eq(at_valid),
-            ev_inside.eq(at_inside),
+            ev_wanted.eq(at_valid & at_inside),
             ev.kind.eq(at_kind),
             ev.block.eq(at_block),
             ev.top.eq(tops[at_block]),
@@ -214,7 +217,7 @@ class HarmonicTop(wiring.Component):
         ]
         push = Signal()
         m.d.comb += [
-            push.eq(ev_valid & ev_inside & ctl.event_ready),
+            push.eq(ev_wanted & ctl.event_ready),
             ctl.event.eq(ev),
             ctl.event_valid.eq(push),
             host.event_pushed.eq(push),
