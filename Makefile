@@ -95,9 +95,12 @@ TIMING_SEEDS ?= 1,2,3
 TIMING_ROUTER ?= router1
 # ECP5 speed grade (6, nextpnr's default and the slowest; 8 the fastest, like the UCF's -12)
 TIMING_SPEED ?=
+# The placer's largest density (nextpnr --placer-heap-beta; empty: nextpnr's 0.9)
+TIMING_DENSITY ?=
 timing: $(STAMP)
 	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) \
-		--router $(TIMING_ROUTER) $(if $(TIMING_SPEED),--speed $(TIMING_SPEED)) --out build/timing
+		--router $(TIMING_ROUTER) $(if $(TIMING_SPEED),--speed $(TIMING_SPEED)) \
+		$(if $(TIMING_DENSITY),--density $(TIMING_DENSITY)) --out build/timing
 
 # verilator --lint-only -Wall on the default design, with the waivers of gen/verilator_lint.vlt
 lint: $(STAMP)

@@ -211,7 +211,8 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
                   freq_mhz: float = CLOCK_MHZ, device: str | None = None,
                   package: str | None = None, work_dir=None, jobs: int | None = None,
                   timeout: float | None = None, router: str = ROUTERS[0],
-                  ram_output_registers: bool = True, speed: int | None = None) -> dict:
+                  ram_output_registers: bool = True, speed: int | None = None,
+                  density: float | None = None) -> dict:
     """Synthesise ``verilog_path`` and place and route it once per seed; report fmax.
 
     Parameters
@@ -244,6 +245,10 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
     speed : int, optional
         ECP5 speed grade (6, the slowest and nextpnr's default, 7 or 8, the fastest, as the
         UCF's XC4VLX160-12 is among the Virtex-4 grades).
+    density : float, optional
+        The HeAP placer's largest placement density, ``0 < density <= 1``
+        (``--placer-heap-beta``; nextpnr's default 0.9). Lower spreads the cells: the whole
+        design, 8 % of the 85F, packs into a dense region that router1 may not untangle.
 
     Returns
     -------
@@ -251,7 +256,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ``family``, ``part``, ``device``, ``package``, ``top``, ``target_mhz``,
         ``synth_seconds``, ``runs`` (per seed: ``seed``, ``fmax_mhz`` = slowest clock,
         ``clocks`` {name: MHz}, ``seconds``, ``critical_path`` of :func:`critical_path`),
-        ``fmax_min``, ``fmax_max``, ``fmax_median``
+        ``fmax_min``, ``fmax_max``, ``fmax_median``, ``router``, ``speed``, ``density``
         (MHz), ``utilization`` (nextpnr's cell counts of the first run) and
         ``ram_output_registers`` (the counts of the packing, ``None`` when not done).
 
@@ -270,6 +275,9 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("no seed given")
+    if density is not None and not (isinstance(density, (int, float))
+                                    and not isinstance(density, bool) and 0 < density <= 1):
+        raise ValueError(f"density must be a number in (0, 1], not {density!r}")
     sources = ([Path(verilog_path)] if isinstance(verilog_path, (str, os.PathLike))
                else [Path(p) for p in verilog_path])
     for src in sources:
@@ -308,6 +316,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
             cmd = [*nextpnr, f"--{device}", "--package", package, "--json", netlist,
                    "--freq", f"{freq_mhz:g}", "--seed", str(seed), "--router", router,
                    *(["--speed", str(speed)] if speed is not None else []),
+                   *(["--placer-heap-beta", f"{density:g}"] if density is not None else []),
                    "--timing-allow-fail", "--report", report.name]
             seconds = _run(cmd, work, work / f"{top}_{family}_seed{seed}.log",
                            f"nextpnr-{family} (seed {seed})", timeout, keep)
@@ -338,6 +347,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         "target_mhz": freq_mhz,
         "router": router,
         "speed": speed,
+        "density": density,
         "synth_seconds": round(synth_s, 2),
         "runs": runs,
         "fmax_min": min(fmax),
@@ -352,6 +362,8 @@ def format_table(result: dict) -> str:
     """Text table of an :func:`estimate_fmax` result."""
     target = result["target_mhz"]
     speed = f" speed {result['speed']}" if result.get("speed") else ""
+    if result.get("density"):
+        speed += f", density {result['density']:g}"
     lines = [f"fmax of {result['top']} on {result['family']} ({result['part']} "
              f"{result['package']}{speed}), target {target:g} MHz, synthesis "
              f"{result['synth_seconds']:.1f} s",
@@ -385,7 +397,7 @@ def format_table(result: dict) -> str:
 def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MHZ,
                   timeout: float | None = None, progress=None,
                   router: str = ROUTERS[0], ram_output_registers: bool = True,
-                  speed: int | None = None) -> dict:
+                  speed: int | None = None, density: float | None = None) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
     Seeds run one after the other (``jobs=1``): a whole-design run takes minutes and the
@@ -412,7 +424,8 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
             progress(f"{name}: {config.describe()}: synthesis and {len(seeds)} seed(s)")
         result = estimate_fmax(src, "top", family="ecp5", seeds=seeds, freq_mhz=freq_mhz,
                                work_dir=work, jobs=1, timeout=timeout, router=router,
-                               ram_output_registers=ram_output_registers, speed=speed)
+                               ram_output_registers=ram_output_registers, speed=speed,
+                               density=density)
         results[name] = {"config": config.as_dict(), **result}
         if progress is not None:
             progress(format_table(result))
@@ -427,7 +440,8 @@ def design_table(results: dict) -> str:
         cfg = res["config"]
         what = (f"array {cfg['array'][0]}x{cfg['array'][1]}, blocks "
                 f"{cfg['blocks'][0]}x{cfg['blocks'][1]}, pmax {cfg['pmax']}"
-                + (f", speed {res['speed']}" if res.get("speed") else ""))
+                + (f", speed {res['speed']}" if res.get("speed") else "")
+                + (f", density {res['density']:g}" if res.get("density") else ""))
         for run in res["runs"]:
             cp = run.get("critical_path") or {}
             path = (f"{cp.get('start')} -> {cp.get('end')} ({cp.get('delay_ns')} ns, "
@@ -447,7 +461,7 @@ def _design_main(args) -> int:
                             progress=lambda text: print(text, flush=True),
                             router=args.router,
                             ram_output_registers=not args.no_ram_output_registers,
-                            speed=args.speed)
+                            speed=args.speed, density=args.density)
     out = Path(args.out)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "timing.md").write_text(design_table(results))
@@ -474,6 +488,9 @@ def main(argv=None) -> int:
     parser.add_argument("--package", help="package, e.g. CABGA756, ct256")
     parser.add_argument("--speed", type=int, choices=(6, 7, 8),
                         help="ECP5 speed grade (default nextpnr's, 6: the slowest)")
+    parser.add_argument("--density", type=float,
+                        help="ECP5/iCE40: the HeAP placer's largest placement density, 0 < D "
+                             "<= 1 (nextpnr's --placer-heap-beta, default 0.9)")
     parser.add_argument("--work-dir", help="keep netlists, reports and logs here")
     parser.add_argument("--no-ram-output-registers", action="store_true",
                         help="ECP5: time the block RAMs as Yosys maps them (REGMODE NOREG), "
@@ -494,7 +511,7 @@ def main(argv=None) -> int:
                                freq_mhz=args.freq, device=args.device, package=args.package,
                                work_dir=args.work_dir, router=args.router,
                                ram_output_registers=not args.no_ram_output_registers,
-                               speed=args.speed)
+                               speed=args.speed, density=args.density)
     except (ValueError, ToolNotFoundError, TimingError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

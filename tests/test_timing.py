@@ -92,6 +92,22 @@ def test_bad_arguments(counter_v, tmp_path, capsys):
         estimate_fmax(tmp_path / "missing.v", "counter")
     assert timing.main([str(counter_v), "--top", "counter", "--seeds", "a,b"]) == 2
     assert "--seeds must be comma-separated integers" in capsys.readouterr().err
+    for bad in (0, 1.5, -0.2, True):
+        with pytest.raises(ValueError, match="density must be a number in"):
+            estimate_fmax(counter_v, "counter", density=bad)
+    assert timing.main([str(counter_v), "--top", "counter", "--density", "2"]) == 2
+    assert capsys.readouterr().err == "error: density must be a number in (0, 1], not 2.0\n"
+
+
+@pytest.mark.skipif(tools_missing("ecp5") is not None, reason=str(tools_missing("ecp5")))
+def test_placement_density_goes_to_nextpnr(counter_v, monkeypatch):
+    commands, run = [], timing._run
+    monkeypatch.setattr(timing, "_run", lambda cmd, *a: commands.append(cmd) or run(cmd, *a))
+    result = estimate_fmax(counter_v, "counter", seeds=(1,), density=0.5)
+    assert result["density"] == 0.5 and result["runs"][0]["fmax_mhz"] > 0
+    pnr = [cmd for cmd in commands if "--seed" in cmd]
+    assert len(pnr) == 1 and pnr[0][pnr[0].index("--placer-heap-beta") + 1] == "0.5"
+    assert "density 0.5" in timing.format_table(result)
 
 
 def _step(kind, cell_from, cell_to, delay, sources=()):
