@@ -256,9 +256,10 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ``family``, ``part``, ``device``, ``package``, ``top``, ``target_mhz``,
         ``synth_seconds``, ``runs`` (per seed: ``seed``, ``fmax_mhz`` = slowest clock,
         ``clocks`` {name: MHz}, ``seconds``, ``critical_path`` of :func:`critical_path`),
-        ``fmax_min``, ``fmax_max``, ``fmax_median``, ``router``, ``speed``, ``density``
-        (MHz), ``utilization`` (nextpnr's cell counts of the first run) and
-        ``ram_output_registers`` (the counts of the packing, ``None`` when not done).
+        ``fmax_min``, ``fmax_max``, ``fmax_median`` (MHz), ``router``, ``speed``,
+        ``density`` (the options, ``None`` where nextpnr's default), ``utilization``
+        (nextpnr's cell counts of the first run) and ``ram_output_registers`` (the counts of
+        the packing, ``None`` when not done).
 
     Raises
     ------

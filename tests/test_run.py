@@ -217,6 +217,19 @@ def _rtl_decision_changes(config, problem, x_fixed, y_fixed, n_cycles):
     return changes
 
 
+def _golden_decisions(config, problem, rx, ry):
+    """The golden loop's decisions for a robot standing at ``(rx, ry)`` (fixed point): per
+    decision its precision, the counter value it is readable from, its valid bit and triangle;
+    and the run's cycles."""
+    made = []
+    model = golden.GoldenModel(config, problem, on_pass=lambda m, b, pad, c: made.append(
+        (m.precision, pass_decision(config, b, pad, c, m.precision, rx, ry))))
+    r = model.run()
+    decided = [(p, ready, int(d.valid), d.triangle if d.valid else 0)
+               for p, made_p in made if made_p for ready, d in [made_p]]
+    return decided, r.cycles
+
+
 @pytest.mark.slow
 def test_decisions_are_readable_when_the_golden_loop_says():
     """Every decision the design makes during a run comes at the counter value, and with the
@@ -227,13 +240,9 @@ def test_decisions_are_readable_when_the_golden_loop_says():
     ys, xs = np.nonzero(free)
     problem = golden.prepare(free, [(int(xs[len(xs) // 2]), int(ys[len(xs) // 2]))], config)
     rx, ry = cell_centre(int(xs[3])), cell_centre(int(ys[3]))
-    made = []
-    model = golden.GoldenModel(config, problem, on_pass=lambda m, b, pad, c: made.append(
-        pass_decision(config, b, pad, c, m.precision, rx, ry)))
-    r = model.run()
-    gold = [(ready, int(d.valid), d.triangle if d.valid else 0)
-            for ready, d in filter(None, made)]
-    rtl = _rtl_decision_changes(config, problem, rx, ry, r.cycles)
+    decided, cycles = _golden_decisions(config, problem, rx, ry)
+    gold = [d[1:] for d in decided]
+    rtl = _rtl_decision_changes(config, problem, rx, ry, cycles)
     assert len(gold) > 10
     assert rtl == gold
 
@@ -248,15 +257,10 @@ def test_decisions_at_the_lowest_precision_are_readable():
     ys, xs = np.nonzero(free)
     problem = golden.prepare(free, [(int(xs[-1]), int(ys[-1]))], config)
     rx, ry = cell_centre(int(xs[0])), cell_centre(int(ys[0]))
-    made = []
-    model = golden.GoldenModel(config, problem, on_pass=lambda m, b, pad, c: made.append(
-        (m.precision, pass_decision(config, b, pad, c, m.precision, rx, ry))))
-    r = model.run()
-    decided = [(p, ready, d) for p, made_p in made if made_p for ready, d in [made_p]]
-    gold = [(ready, int(d.valid), d.triangle if d.valid else 0) for _, ready, d in decided]
-    assert sum(p == MIN_PRECISION for p, _, _ in decided) >= 3
-    rtl = _rtl_decision_changes(config, problem, rx, ry, r.cycles)
-    assert rtl == gold
+    decided, cycles = _golden_decisions(config, problem, rx, ry)
+    assert sum(d[0] == MIN_PRECISION for d in decided) >= 3
+    rtl = _rtl_decision_changes(config, problem, rx, ry, cycles)
+    assert rtl == [d[1:] for d in decided]
 
 
 # -- the loop on the generated hardware (cocotb), bit for bit with the golden loop -------------
