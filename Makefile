@@ -97,9 +97,13 @@ TIMING_ROUTER ?= router1
 TIMING_SPEED ?=
 # The placer's largest density (nextpnr --placer-heap-beta; empty: nextpnr's 0.9)
 TIMING_DENSITY ?=
+# nextpnr's placer (gen/timing.py, PLACERS): static (the default here), heap (nextpnr's own
+# default, the one TIMING_DENSITY applies to) or sa.
+TIMING_PLACER ?= static
 timing: $(STAMP)
 	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) \
-		--router $(TIMING_ROUTER) $(if $(TIMING_SPEED),--speed $(TIMING_SPEED)) \
+		--router $(TIMING_ROUTER) --placer $(TIMING_PLACER) \
+		$(if $(TIMING_SPEED),--speed $(TIMING_SPEED)) \
 		$(if $(TIMING_DENSITY),--density $(TIMING_DENSITY)) --out build/timing
 
 # verilator --lint-only -Wall on the default design, with the waivers of gen/verilator_lint.vlt

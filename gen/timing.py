@@ -44,17 +44,19 @@ from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
-__all__ = ["FAMILIES", "DESIGN_SIZES", "ROUTERS", "ToolNotFoundError", "TimingError", "find_tool",
+__all__ = ["FAMILIES", "DESIGN_SIZES", "ROUTERS", "PLACERS", "ToolNotFoundError", "TimingError", "find_tool",
            "critical_path", "estimate_fmax", "design_timing", "design_table", "format_table",
            "main"]
 
-#: Per family: Yosys synthesis command, nextpnr tool, default device option and package.
+#: Per family: Yosys synthesis command, nextpnr tool, default device option and package, and
+#: default placer (:data:`PLACERS`; the static placer ran for more than 10 minutes on a 12-bit
+#: counter on the iCE40HX8K, so it is the ECP5's only).
 #: The largest parts with many I/O pins, so that a design with a wide interface still fits.
 FAMILIES = {
     "ecp5": {"synth": "synth_ecp5", "pnr": "nextpnr-ecp5", "device": "85k",
-             "package": "CABGA756", "part": "LFE5U-85F"},
+             "package": "CABGA756", "part": "LFE5U-85F", "placer": "static"},
     "ice40": {"synth": "synth_ice40", "pnr": "nextpnr-ice40", "device": "hx8k",
-              "package": "ct256", "part": "iCE40HX8K"},
+              "package": "ct256", "part": "iCE40HX8K", "placer": "heap"},
 }
 
 
@@ -75,6 +77,14 @@ DESIGN_SIZES = {
 #: nextpnr routers (``--router``), the default first: router2 copes better with the
 #: congestion of the large arrays.
 ROUTERS = ("router1", "router2")
+
+#: nextpnr placers (``--placer``). ``static`` (electrostatic, a target
+#: density of 70 %) spreads the design over the chip; ``heap`` (nextpnr's own default) packs it
+#: into the densest region it allows (``density``), where router1 did not converge on the
+#: 12x18 design on two seeds of three in 25 minutes (December 2026) and where router2 detours
+#: around the congestion (120 MHz). The static placer also places the large size in minutes,
+#: which HeAP did not (858 s an iteration).
+PLACERS = ("static", "heap", "sa")
 
 #: Yosys commands, run after reading a design: ``keep`` on every flip-flop whose output wire
 #: carries :data:`hdl.bus_tree.REPLICA_ATTRS`, so that ``opt_merge`` leaves the control bus's
@@ -212,7 +222,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
                   package: str | None = None, work_dir=None, jobs: int | None = None,
                   timeout: float | None = None, router: str = ROUTERS[0],
                   ram_output_registers: bool = True, speed: int | None = None,
-                  density: float | None = None) -> dict:
+                  density: float | None = None, placer: str | None = None) -> dict:
     """Synthesise ``verilog_path`` and place and route it once per seed; report fmax.
 
     Parameters
@@ -247,8 +257,12 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         UCF's XC4VLX160-12 is among the Virtex-4 grades).
     density : float, optional
         The HeAP placer's largest placement density, ``0 < density <= 1``
-        (``--placer-heap-beta``; nextpnr's default 0.9). Lower spreads the cells: the whole
-        design, 8 % of the 85F, packs into a dense region that router1 may not untangle.
+        (``--placer-heap-beta``; nextpnr's default 0.9); only with ``placer="heap"``. Lower
+        spreads the cells: the whole design, 8 % of the 85F, packs into a dense region that
+        router1 may not untangle.
+    placer : ``"static"``, ``"heap"`` or ``"sa"``, optional
+        nextpnr's placer (``--placer``, :data:`PLACERS`); default the family's
+        (:data:`FAMILIES`: static on the ECP5, heap on the iCE40).
 
     Returns
     -------
@@ -256,7 +270,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ``family``, ``part``, ``device``, ``package``, ``top``, ``target_mhz``,
         ``synth_seconds``, ``runs`` (per seed: ``seed``, ``fmax_mhz`` = slowest clock,
         ``clocks`` {name: MHz}, ``seconds``, ``critical_path`` of :func:`critical_path`),
-        ``fmax_min``, ``fmax_max``, ``fmax_median`` (MHz), ``router``, ``speed``,
+        ``fmax_min``, ``fmax_max``, ``fmax_median`` (MHz), ``router``, ``placer``, ``speed``,
         ``density`` (the options, ``None`` where nextpnr's default), ``utilization``
         (nextpnr's cell counts of the first run) and ``ram_output_registers`` (the counts of
         the packing, ``None`` when not done).
@@ -279,6 +293,11 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
     if density is not None and not (isinstance(density, (int, float))
                                     and not isinstance(density, bool) and 0 < density <= 1):
         raise ValueError(f"density must be a number in (0, 1], not {density!r}")
+    placer = placer or fam["placer"]
+    if placer not in PLACERS:
+        raise ValueError(f"unknown placer {placer!r}: choose one of {', '.join(PLACERS)}")
+    if density is not None and placer != "heap":
+        raise ValueError(f"density is the heap placer's option, not the {placer} placer's")
     sources = ([Path(verilog_path)] if isinstance(verilog_path, (str, os.PathLike))
                else [Path(p) for p in verilog_path])
     for src in sources:
@@ -316,6 +335,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
             report = work / f"{top}_{family}_seed{seed}.json"
             cmd = [*nextpnr, f"--{device}", "--package", package, "--json", netlist,
                    "--freq", f"{freq_mhz:g}", "--seed", str(seed), "--router", router,
+                   "--placer", placer,
                    *(["--speed", str(speed)] if speed is not None else []),
                    *(["--placer-heap-beta", f"{density:g}"] if density is not None else []),
                    "--timing-allow-fail", "--report", report.name]
@@ -347,6 +367,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         "top": top,
         "target_mhz": freq_mhz,
         "router": router,
+        "placer": placer,
         "speed": speed,
         "density": density,
         "synth_seconds": round(synth_s, 2),
@@ -363,6 +384,7 @@ def format_table(result: dict) -> str:
     """Text table of an :func:`estimate_fmax` result."""
     target = result["target_mhz"]
     speed = f" speed {result['speed']}" if result.get("speed") else ""
+    speed += f", {result.get('placer', 'heap')} placer, {result.get('router')}"
     if result.get("density"):
         speed += f", density {result['density']:g}"
     lines = [f"fmax of {result['top']} on {result['family']} ({result['part']} "
@@ -398,7 +420,8 @@ def format_table(result: dict) -> str:
 def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MHZ,
                   timeout: float | None = None, progress=None,
                   router: str = ROUTERS[0], ram_output_registers: bool = True,
-                  speed: int | None = None, density: float | None = None) -> dict:
+                  speed: int | None = None, density: float | None = None,
+                  placer: str | None = None) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
     Seeds run one after the other (``jobs=1``): a whole-design run takes minutes and the
@@ -426,7 +449,7 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
         result = estimate_fmax(src, "top", family="ecp5", seeds=seeds, freq_mhz=freq_mhz,
                                work_dir=work, jobs=1, timeout=timeout, router=router,
                                ram_output_registers=ram_output_registers, speed=speed,
-                               density=density)
+                               density=density, placer=placer)
         results[name] = {"config": config.as_dict(), **result}
         if progress is not None:
             progress(format_table(result))
@@ -442,6 +465,7 @@ def design_table(results: dict) -> str:
         what = (f"array {cfg['array'][0]}x{cfg['array'][1]}, blocks "
                 f"{cfg['blocks'][0]}x{cfg['blocks'][1]}, pmax {cfg['pmax']}"
                 + (f", speed {res['speed']}" if res.get("speed") else "")
+                + f", {res.get('placer', 'heap')} placer, {res.get('router')}"
                 + (f", density {res['density']:g}" if res.get("density") else ""))
         for run in res["runs"]:
             cp = run.get("critical_path") or {}
@@ -462,7 +486,7 @@ def _design_main(args) -> int:
                             progress=lambda text: print(text, flush=True),
                             router=args.router,
                             ram_output_registers=not args.no_ram_output_registers,
-                            speed=args.speed, density=args.density)
+                            speed=args.speed, density=args.density, placer=args.placer)
     out = Path(args.out)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "timing.md").write_text(design_table(results))
@@ -485,13 +509,15 @@ def main(argv=None) -> int:
     parser.add_argument("--freq", type=float, default=CLOCK_MHZ, help="target clock in MHz")
     parser.add_argument("--router", choices=ROUTERS, default=ROUTERS[0],
                         help="nextpnr router (default %(default)s)")
+    parser.add_argument("--placer", choices=PLACERS,
+                        help="nextpnr placer (default: static on ECP5, heap on iCE40)")
     parser.add_argument("--device", help="nextpnr device option, e.g. 85k, 25k, hx8k, up5k")
     parser.add_argument("--package", help="package, e.g. CABGA756, ct256")
     parser.add_argument("--speed", type=int, choices=(6, 7, 8),
                         help="ECP5 speed grade (default nextpnr's, 6: the slowest)")
     parser.add_argument("--density", type=float,
-                        help="ECP5/iCE40: the HeAP placer's largest placement density, 0 < D "
-                             "<= 1 (nextpnr's --placer-heap-beta, default 0.9)")
+                        help="with --placer heap: the HeAP placer's largest placement density, "
+                             "0 < D <= 1 (nextpnr's --placer-heap-beta, default 0.9)")
     parser.add_argument("--work-dir", help="keep netlists, reports and logs here")
     parser.add_argument("--no-ram-output-registers", action="store_true",
                         help="ECP5: time the block RAMs as Yosys maps them (REGMODE NOREG), "
@@ -512,7 +538,7 @@ def main(argv=None) -> int:
                                freq_mhz=args.freq, device=args.device, package=args.package,
                                work_dir=args.work_dir, router=args.router,
                                ram_output_registers=not args.no_ram_output_registers,
-                               speed=args.speed, density=args.density)
+                               speed=args.speed, density=args.density, placer=args.placer)
     except (ValueError, ToolNotFoundError, TimingError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -33,7 +33,8 @@ Stage 3 (cycle ``p + 2``)
     are registered.
 Stage 4 (cycle ``p + 3``)
     ``triangle = N' >= S' ? (E' >= W' ? 0 : 1) : (E' > W' ? 3 : 2)``; ``dx`` is ``E'`` or
-    ``-W'``, ``dy`` is ``-N'`` or ``S'`` (registered, with ``done``).
+    ``-W'``, ``dy`` is ``-N'`` or ``S'`` (registered, with ``done``; ``E'``, ``S'`` and
+    "some difference positive" straight from stage 2's registers, which hold until then).
 
 Latency: ``done`` is high in cycle ``start + p + 4`` (:data:`DECISION_LATENCY` = 5 cycles
 after the cycle carrying the last bit), i.e. in the third cycle of the next ``p + 2``-cycle
@@ -259,15 +260,15 @@ class Decision(wiring.Component):
         # -- stage 3: the comparisons, and the negated differences ---------------------------
         # Registered apart from the choice (stage 4): the comparators' carry chains and the
         # multiplexers behind them were a critical path at 7.0 ns.
+        # E' and S' themselves, and `any_positive`, are read from stage 2's registers: they
+        # hold until the next stream's stage 2 (cycle p + 1 of a stream that starts at p + 2
+        # at the earliest), after stage 4.
         E, N, W, S = (norm[X] for X in _NEIGHBOURS)
         ge_ew, gt_ew, ge_ns = Signal(), Signal(), Signal()
-        any_positive3 = Signal()
-        dx_e, dx_w = Signal.like(self.dx), Signal.like(self.dx)
-        dy_n, dy_s = Signal.like(self.dy), Signal.like(self.dy)
+        dx_w, dy_n = Signal.like(self.dx), Signal.like(self.dy)
         with m.If(fire3):
             m.d.sync += [ge_ew.eq(E >= W), gt_ew.eq(E > W), ge_ns.eq(N >= S),
-                         any_positive3.eq(any_positive),
-                         dx_e.eq(E), dx_w.eq(-W), dy_n.eq(-N), dy_s.eq(S)]
+                         dx_w.eq(-W), dy_n.eq(-N)]
 
         # -- stage 4: triangle and direction ------------------------------------------------
         # The triangle that pairs the larger of E', W' with the larger of N', S' has the
@@ -276,10 +277,10 @@ class Decision(wiring.Component):
         triangle = Mux(ge_ns, Mux(ge_ew, 0, 1), Mux(gt_ew, 3, 2))
         with m.If(fire4):
             m.d.sync += [
-                self.valid.eq(any_positive3),
+                self.valid.eq(any_positive),
                 self.triangle.eq(triangle),
-                self.dx.eq(Mux(use_e, dx_e, dx_w)),
-                self.dy.eq(Mux(ge_ns, dy_n, dy_s)),
+                self.dx.eq(Mux(use_e, E, dx_w)),
+                self.dy.eq(Mux(ge_ns, dy_n, S)),
             ]
 
         # -- freshness: a position write makes the decision in flight and the last one stale

@@ -97,17 +97,29 @@ def test_bad_arguments(counter_v, tmp_path, capsys):
             estimate_fmax(counter_v, "counter", density=bad)
     assert timing.main([str(counter_v), "--top", "counter", "--density", "2"]) == 2
     assert capsys.readouterr().err == "error: density must be a number in (0, 1], not 2.0\n"
+    with pytest.raises(ValueError, match="unknown placer 'quick'"):
+        estimate_fmax(counter_v, "counter", placer="quick")
+    # The density is HeAP's: with the default (static) placer nextpnr would ignore it.
+    assert timing.main([str(counter_v), "--top", "counter", "--density", "0.5"]) == 2
+    assert capsys.readouterr().err == ("error: density is the heap placer's option, not the "
+                                       "static placer's\n")
 
 
 @pytest.mark.skipif(tools_missing("ecp5") is not None, reason=str(tools_missing("ecp5")))
-def test_placement_density_goes_to_nextpnr(counter_v, monkeypatch):
+def test_placer_and_density_go_to_nextpnr(counter_v, monkeypatch):
     commands, run = [], timing._run
     monkeypatch.setattr(timing, "_run", lambda cmd, *a: commands.append(cmd) or run(cmd, *a))
-    result = estimate_fmax(counter_v, "counter", seeds=(1,), density=0.5)
+    result = estimate_fmax(counter_v, "counter", seeds=(1,), density=0.5, placer="heap")
     assert result["density"] == 0.5 and result["runs"][0]["fmax_mhz"] > 0
-    pnr = [cmd for cmd in commands if "--seed" in cmd]
-    assert len(pnr) == 1 and pnr[0][pnr[0].index("--placer-heap-beta") + 1] == "0.5"
-    assert "density 0.5" in timing.format_table(result)
+    result_static = estimate_fmax(counter_v, "counter", seeds=(1,))
+    assert result_static["placer"] == "static" and result_static["density"] is None
+    heap, static = [cmd for cmd in commands if "--seed" in cmd]
+    assert heap[heap.index("--placer-heap-beta") + 1] == "0.5"
+    assert heap[heap.index("--placer") + 1] == "heap"
+    assert static[static.index("--placer") + 1] == "static"
+    assert "--placer-heap-beta" not in static
+    assert "heap placer, router1, density 0.5" in timing.format_table(result)
+    assert "static placer, router1" in timing.format_table(result_static)
 
 
 def _step(kind, cell_from, cell_to, delay, sources=()):
