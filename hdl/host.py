@@ -259,43 +259,62 @@ class HostInterface(wiring.Component):
         event_cycle = Signal(32)
         with m.If(self.event_pushed):
             m.d.sync += event_cycle.eq(self.event_cycle)
-        value = Signal(32)
-        with m.Switch(reg):
-            for name, v in (
-                ("ID", Const(ID_VALUE, 32)),
-                ("CONFIG0", Const(c.rows | c.cols << 8 | c.blocks[0] << 16 | c.blocks[1] << 24,
-                                  32)),
-                ("CONFIG1", Const(c.pmax | c.iters << 16 | c.cluster[0] << 24
-                                  | c.cluster[1] << 28, 32)),
-                ("STATUS", Cat(self.status, self.rising, self.stuck_any, self.event_ready,
-                               self.ram_free, dropped, Const(0, 1), self.level,
-                               Const(0, 8 - len(self.level)), self.precision)),
-                ("CYCLES_LO", self.cycles[:32]),
-                ("CYCLES_HI", cycles_hi),
-                ("BLOCK_ITERATIONS", self.block_iterations),
-                ("SWEEPS", self.sweeps),
-                ("EVENTS", self.events),
-                ("EVENT_CYCLE", event_cycle),
-                ("ROBOT_X", robot_x),
-                ("ROBOT_Y", robot_y),
-                ("DIRECTION", Cat(self.dir_dx, self.dir_dy)),
-                ("DECISION", Cat(self.dir_valid, self.dir_triangle, self.dir_fresh, Const(0, 4),
-                                 self.decisions)),
-                ("POSITION", Cat(self.pos_x, self.pos_y, self.pos_block, self.pos_inside)),
-                ("N_LEVELS", self.n_levels),
-            ):
-                with m.Case(REGISTERS[name]):
-                    m.d.comb += value.eq(v)
-            for i in range(MAX_LEVELS):
-                with m.Case(REGISTERS["LEVEL"] + i):
-                    m.d.comb += value.eq(self.levels[i])
+        # The registers' multiplexer in two stages, each registered: the 16 registers of a
+        # bank (``reg >> 4``) in the read's cycle, the bank in the next (one 51:1
+        # multiplexer was 10 levels, a 6.3 ns path at 12x18). Both stages are the first two
+        # of the ARRAY_PORT_LATENCY stages every read takes, so a read is not slower.
+        values = {REGISTERS["LEVEL"] + i: self.levels[i] for i in range(MAX_LEVELS)}
+        for name, v in (
+            ("ID", Const(ID_VALUE, 32)),
+            ("CONFIG0", Const(c.rows | c.cols << 8 | c.blocks[0] << 16 | c.blocks[1] << 24,
+                              32)),
+            ("CONFIG1", Const(c.pmax | c.iters << 16 | c.cluster[0] << 24
+                              | c.cluster[1] << 28, 32)),
+            ("STATUS", Cat(self.status, self.rising, self.stuck_any, self.event_ready,
+                           self.ram_free, dropped, Const(0, 1), self.level,
+                           Const(0, 8 - len(self.level)), self.precision)),
+            ("CYCLES_LO", self.cycles[:32]),
+            ("CYCLES_HI", cycles_hi),
+            ("BLOCK_ITERATIONS", self.block_iterations),
+            ("SWEEPS", self.sweeps),
+            ("EVENTS", self.events),
+            ("EVENT_CYCLE", event_cycle),
+            ("ROBOT_X", robot_x),
+            ("ROBOT_Y", robot_y),
+            ("DIRECTION", Cat(self.dir_dx, self.dir_dy)),
+            ("DECISION", Cat(self.dir_valid, self.dir_triangle, self.dir_fresh, Const(0, 4),
+                             self.decisions)),
+            ("POSITION", Cat(self.pos_x, self.pos_y, self.pos_block, self.pos_inside)),
+            ("N_LEVELS", self.n_levels),
+        ):
+            values[REGISTERS[name]] = v
+        banks = {}
+        for address, v in values.items():
+            banks.setdefault(address >> 4, {})[address & 15] = v
+        bank_q = {b: Signal(32, name=f"bank_q{b}") for b in banks}
+        for b, regs in banks.items():
+            with m.Switch(reg[:4]):
+                for index, v in regs.items():
+                    with m.Case(index):
+                        m.d.sync += bank_q[b].eq(v)
+                with m.Default():
+                    m.d.sync += bank_q[b].eq(0)
+        reg_q = Signal.like(reg)
+        m.d.sync += reg_q.eq(reg)
+        value = Signal(32)      # the register's value, a cycle after its address
+        with m.Switch(reg_q[4:]):
+            for b in banks:
+                with m.Case(b):
+                    m.d.comb += value.eq(bank_q[b])
         with m.If(bus.re & ~is_ram & (reg == REGISTERS["CYCLES_LO"])):
             m.d.sync += cycles_hi.eq(self.cycles[32:])
 
         # The RAM port answers ARRAY_PORT_LATENCY cycles after its address; a register's
         # value is staged as often, so every read takes HOST_READ_LATENCY cycles.
-        value_q, re_q, ram_q = value, bus.re, is_ram
-        for i in range(c.ARRAY_PORT_LATENCY):
+        re_q0, ram_q0 = Signal(name="re_q"), Signal(name="ram_q")
+        m.d.sync += [re_q0.eq(bus.re), ram_q0.eq(is_ram)]
+        value_q, re_q, ram_q = value, re_q0, ram_q0
+        for i in range(c.ARRAY_PORT_LATENCY - 1):
             staged = (Signal(32, name=f"value_q{i}"), Signal(name=f"re_q{i}"),
                       Signal(name=f"ram_q{i}"))
             m.d.sync += [a.eq(b) for a, b in zip(staged, (value_q, re_q, ram_q))]
