@@ -397,17 +397,20 @@ class Control(wiring.Component):
             held_lower.w_en.eq(hold_lower_q), held_lower.w_data.eq(held_event),
         ]
 
-        # What a converged sweep end does, but for the stuck check, as registers, one of
-        # them set: its held FIFOs, the next level and the taint. None of them changes in a
-        # pass (holds and takes happen at block entries) or in SWEEP_END, and SWEEP_NEXT
-        # follows them, so these registers, a cycle behind, hold its values. The held FIFO's
-        # flag -> the sweep end's priority chain -> the FSM was a critical path at 6.8 ns.
+        # What a sweep end does, but for the stuck check, as registers, at most one of them
+        # set: converged (the sweep's changed flag), its held FIFOs, the next level and the
+        # taint. None of them changes in a pass's last cycles (holds and takes happen at
+        # block entries, the changed flag is set by the pass's first decision cycle, before
+        # its cut) or in SWEEP_END, and SWEEP_NEXT follows it, so these registers, a cycle
+        # behind, hold its values. The held FIFO's flag -> the sweep end's priority chain ->
+        # the FSM was a critical path at 6.8 ns; the changed flag -> the outcome -> the FSM
+        # (5 levels) one at 6.4 ns.
         after_sweep = {name: Signal(name=f"after_sweep_{name}") for name in
                        ("raise", "lower", "none", "level", "restart", "incomplete")}
-        no_held = ~held_raise.r_rdy & ~held_lower.r_rdy
+        no_held = ~sweep_changed & ~held_raise.r_rdy & ~held_lower.r_rdy
         m.d.sync += [
-            after_sweep["raise"].eq(held_raise.r_rdy),
-            after_sweep["lower"].eq(~held_raise.r_rdy & held_lower.r_rdy),
+            after_sweep["raise"].eq(~sweep_changed & held_raise.r_rdy),
+            after_sweep["lower"].eq(~sweep_changed & ~held_raise.r_rdy & held_lower.r_rdy),
             after_sweep["none"].eq(no_held),
             after_sweep["level"].eq(no_held & more_levels),
             after_sweep["restart"].eq(no_held & ~more_levels & tainted),
@@ -553,29 +556,29 @@ class Control(wiring.Component):
                 m.d.sync += sweeps.eq(sweeps + 1)
                 m.next = "SWEEP_NEXT"
             with m.State("SWEEP_NEXT"):
-                converged = ~sweep_changed
-                # The outcomes exclude each other (`after_sweep`): one condition each, no
-                # priority chain in front of the state and the registers they load.
+                # The outcomes exclude each other (`after_sweep`, converged included): one
+                # condition each, no priority chain in front of the state and the registers
+                # they load.
                 with m.If(sweep_changed):
                     m.d.sync += start_sweep()
                     m.next = "BOUNDARY"
-                with m.If(converged):
+                with m.Else():
                     m.d.sync += stuck_any.eq(sweep_stuck)
-                with m.If(converged & after_sweep["raise"]):
+                with m.If(after_sweep["raise"]):
                     goto_held("RAISE")
-                with m.If(converged & after_sweep["lower"]):
+                with m.If(after_sweep["lower"]):
                     goto_held("LOWER")
-                with m.If(converged & after_sweep["none"] & ~sweep_stuck):
+                with m.If(after_sweep["none"] & ~sweep_stuck):
                     m.d.sync += status.eq(STATUS["complete"])
                     m.next = "DONE"
-                with m.If(converged & after_sweep["level"] & sweep_stuck):
+                with m.If(after_sweep["level"] & sweep_stuck):
                     m.d.sync += [level.eq(level + 1), p.eq(next_p)]
                     m.next = "LEVEL"
-                with m.If(converged & after_sweep["restart"] & sweep_stuck):
+                with m.If(after_sweep["restart"] & sweep_stuck):
                     # Values came down from above: restart from zero, first level.
                     m.d.sync += goto_block(0, 0, 0) + [clearing.eq(1), tainted.eq(0)]
                     m.next = "E0"
-                with m.If(converged & after_sweep["incomplete"] & sweep_stuck):
+                with m.If(after_sweep["incomplete"] & sweep_stuck):
                     m.d.sync += status.eq(STATUS["incomplete"])
                     m.next = "DONE"
 
