@@ -95,7 +95,8 @@ TIMING_SEEDS ?= 1,2,3
 TIMING_ROUTER ?= router1
 # ECP5 speed grade (6, nextpnr's default and the slowest; 8 the fastest, like the UCF's -12)
 TIMING_SPEED ?=
-# The placer's largest density (nextpnr --placer-heap-beta; empty: nextpnr's 0.9)
+# The HeAP placer's largest density, with TIMING_PLACER=heap (nextpnr --placer-heap-beta;
+# empty: nextpnr's 0.9)
 TIMING_DENSITY ?=
 # nextpnr's placer (gen/timing.py, PLACERS): static (the default here), heap (nextpnr's own
 # default, the one TIMING_DENSITY applies to) or sa.
