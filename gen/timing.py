@@ -44,9 +44,9 @@ from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
-__all__ = ["FAMILIES", "DESIGN_SIZES", "ROUTERS", "PLACERS", "ToolNotFoundError", "TimingError", "find_tool",
-           "critical_path", "estimate_fmax", "design_timing", "design_table", "format_table",
-           "main"]
+__all__ = ["FAMILIES", "DESIGN_SIZES", "ROUTERS", "PLACERS", "ToolNotFoundError", "TimingError",
+           "find_tool", "critical_path", "estimate_fmax", "design_timing", "design_table",
+           "format_table", "main"]
 
 #: Per family: Yosys synthesis command, nextpnr tool, default device option and package, and
 #: default placer (:data:`PLACERS`; the static placer ran for more than 10 minutes on a 12-bit
@@ -78,12 +78,13 @@ DESIGN_SIZES = {
 #: congestion of the large arrays.
 ROUTERS = ("router1", "router2")
 
-#: nextpnr placers (``--placer``). ``static`` (electrostatic, a target
-#: density of 70 %) spreads the design over the chip; ``heap`` (nextpnr's own default) packs it
-#: into the densest region it allows (``density``), where router1 did not converge on the
-#: 12x18 design on two seeds of three in 25 minutes (December 2026) and where router2 detours
-#: around the congestion (120 MHz). The static placer also places the large size in minutes,
-#: which HeAP did not (858 s an iteration).
+#: nextpnr placers (``--placer``). ``static`` (electrostatic, a target density of 70 %)
+#: spreads the design over the chip; ``heap`` (nextpnr's own default) packs it into the densest
+#: region it allows (``density``), where router1 did not converge on the 12x18 design on two
+#: seeds of three in 25 minutes (December 2026) and where router2 detours around the congestion
+#: (120 MHz); the static placer's placements of the same netlist routed with router1 on every
+#: seed, at 150.5 MHz and more. It placed the large size in about 25 minutes, where HeAP took
+#: 858 s for its first iteration.
 PLACERS = ("static", "heap", "sa")
 
 #: Yosys commands, run after reading a design: ``keep`` on every flip-flop whose output wire
