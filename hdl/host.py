@@ -259,8 +259,8 @@ class HostInterface(wiring.Component):
         event_cycle = Signal(32)
         with m.If(self.event_pushed):
             m.d.sync += event_cycle.eq(self.event_cycle)
-        # The registers' multiplexer in two stages, each registered: the 16 registers of a
-        # bank (``reg >> 4``) in the read's cycle, the bank in the next (one 51:1
+        # The registers' multiplexer in two stages, each registered: the registers of a
+        # 16-address bank (``reg >> 4``) in the read's cycle, the bank in the next (one 32:1
         # multiplexer was 10 levels, a 6.3 ns path at 12x18). Both stages are the first two
         # of the ARRAY_PORT_LATENCY stages every read takes, so a read is not slower.
         values = {REGISTERS["LEVEL"] + i: self.levels[i] for i in range(MAX_LEVELS)}
