@@ -101,9 +101,12 @@ TIMING_DENSITY ?=
 # nextpnr's placer (gen/timing.py, PLACERS): static (the default here), heap (nextpnr's own
 # default, the one TIMING_DENSITY applies to) or sa.
 TIMING_PLACER ?= static
+# Cluster RAMs at DP16KD sites in the array's order (gen/floorplan.py); no: placed freely
+TIMING_FLOORPLAN ?= yes
 timing: $(STAMP)
 	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) \
 		--router $(TIMING_ROUTER) --placer $(TIMING_PLACER) \
+		$(if $(filter no,$(TIMING_FLOORPLAN)),--no-floorplan) \
 		$(if $(TIMING_SPEED),--speed $(TIMING_SPEED)) \
 		$(if $(TIMING_DENSITY),--density $(TIMING_DENSITY)) --out build/timing
 

@@ -40,6 +40,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from gen.bram_outreg import absorb_output_registers
+from gen.floorplan import constrain_cluster_rams
 from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
@@ -223,7 +224,8 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
                   package: str | None = None, work_dir=None, jobs: int | None = None,
                   timeout: float | None = None, router: str = ROUTERS[0],
                   ram_output_registers: bool = True, speed: int | None = None,
-                  density: float | None = None, placer: str | None = None) -> dict:
+                  density: float | None = None, placer: str | None = None,
+                  cluster_grid=None) -> dict:
     """Synthesise ``verilog_path`` and place and route it once per seed; report fmax.
 
     Parameters
@@ -264,6 +266,10 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
     placer : ``"static"``, ``"heap"`` or ``"sa"``, optional
         nextpnr's placer (``--placer``, :data:`PLACERS`); default the family's
         (:data:`FAMILIES`: static on the ECP5, heap on the iCE40).
+    cluster_grid : (int, int), optional
+        ECP5: the design's cluster rows and columns; every cluster's block RAM gets a site in
+        the array's order (:func:`gen.floorplan.constrain_cluster_rams`), so that the placer
+        keeps the cluster grid. Default none: every cell is placed freely.
 
     Returns
     -------
@@ -273,8 +279,9 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ``clocks`` {name: MHz}, ``seconds``, ``critical_path`` of :func:`critical_path`),
         ``fmax_min``, ``fmax_max``, ``fmax_median`` (MHz), ``router``, ``placer``, ``speed``,
         ``density`` (the options, ``None`` where nextpnr's default), ``utilization``
-        (nextpnr's cell counts of the first run) and ``ram_output_registers`` (the counts of
-        the packing, ``None`` when not done).
+        (nextpnr's cell counts of the first run), ``ram_output_registers`` (the counts of
+        the packing, ``None`` when not done) and ``floorplan`` (``grid`` and the ``rams``
+        given a site, ``None`` when not asked).
 
     Raises
     ------
@@ -299,6 +306,8 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         raise ValueError(f"unknown placer {placer!r}: choose one of {', '.join(PLACERS)}")
     if density is not None and placer != "heap":
         raise ValueError(f"density is the heap placer's option, not the {placer} placer's")
+    if cluster_grid is not None and family != "ecp5":
+        raise ValueError(f"the cluster floorplan is the ECP5's, not the {family}'s")
     sources = ([Path(verilog_path)] if isinstance(verilog_path, (str, os.PathLike))
                else [Path(p) for p in verilog_path])
     for src in sources:
@@ -326,10 +335,15 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
                   + f"; {KEEP_REPLICAS}; {fam['synth']} -top {top} -json {netlist}")
         synth_s = _run([*yosys, "-q", "-l", f"{top}_{family}_yosys.log", "-p", script],
                        work, work / f"{top}_{family}_yosys.out", "Yosys synthesis", timeout, keep)
-        packed = None
-        if ram_output_registers and family == "ecp5":
+        packed = floorplan = None
+        if family == "ecp5" and (ram_output_registers or cluster_grid is not None):
             data = json.loads((work / netlist).read_text())
-            packed = absorb_output_registers(data)
+            if ram_output_registers:
+                packed = absorb_output_registers(data)
+            if cluster_grid is not None:
+                grid = [int(n) for n in cluster_grid]
+                floorplan = {"grid": grid,
+                             "rams": constrain_cluster_rams(data, grid, device=device)}
             (work / netlist).write_text(json.dumps(data))
 
         def pnr(seed):
@@ -378,6 +392,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         "fmax_median": statistics.median(fmax),
         "utilization": utilization,
         "ram_output_registers": packed,
+        "floorplan": floorplan,
     }
 
 
@@ -414,6 +429,10 @@ def format_table(result: dict) -> str:
         lines.append(f"RAM output registers: {packed['ports']} RAM port(s) OUTREG, "
                      f"{packed['registers']} flip-flops packed, {packed['ports_left']} port(s) "
                      f"left NOREG (their output feeds more than one register)")
+    plan = result.get("floorplan")
+    if plan:
+        lines.append(f"floorplan: {plan['rams']} cluster RAM(s) of the {plan['grid'][0]}x"
+                     f"{plan['grid'][1]} clusters at sites in the array's order")
     lines.append("(open-tool stand-in for the Virtex-4 timing of ISE, not Virtex-4 figures)")
     return "\n".join(lines)
 
@@ -422,11 +441,12 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
                   timeout: float | None = None, progress=None,
                   router: str = ROUTERS[0], ram_output_registers: bool = True,
                   speed: int | None = None, density: float | None = None,
-                  placer: str | None = None) -> dict:
+                  placer: str | None = None, floorplan: bool = True) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
     Seeds run one after the other (``jobs=1``): a whole-design run takes minutes and the
-    machines are shared. Netlists, reports and logs stay in ``out_dir/<size>/``.
+    machines are shared. Netlists, reports and logs stay in ``out_dir/<size>/``. With
+    ``floorplan`` the cluster RAMs get sites in the array's order (:mod:`gen.floorplan`).
 
     Returns
     -------
@@ -450,7 +470,8 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
         result = estimate_fmax(src, "top", family="ecp5", seeds=seeds, freq_mhz=freq_mhz,
                                work_dir=work, jobs=1, timeout=timeout, router=router,
                                ram_output_registers=ram_output_registers, speed=speed,
-                               density=density, placer=placer)
+                               density=density, placer=placer,
+                               cluster_grid=config.cluster_grid if floorplan else None)
         results[name] = {"config": config.as_dict(), **result}
         if progress is not None:
             progress(format_table(result))
@@ -467,7 +488,8 @@ def design_table(results: dict) -> str:
                 f"{cfg['blocks'][0]}x{cfg['blocks'][1]}, pmax {cfg['pmax']}"
                 + (f", speed {res['speed']}" if res.get("speed") else "")
                 + f", {res.get('placer', 'heap')} placer, {res.get('router')}"
-                + (f", density {res['density']:g}" if res.get("density") else ""))
+                + (f", density {res['density']:g}" if res.get("density") else "")
+                + (", cluster RAMs floorplanned" if res.get("floorplan") else ""))
         for run in res["runs"]:
             cp = run.get("critical_path") or {}
             path = (f"{cp.get('start')} -> {cp.get('end')} ({cp.get('delay_ns')} ns, "
@@ -487,7 +509,8 @@ def _design_main(args) -> int:
                             progress=lambda text: print(text, flush=True),
                             router=args.router,
                             ram_output_registers=not args.no_ram_output_registers,
-                            speed=args.speed, density=args.density, placer=args.placer)
+                            speed=args.speed, density=args.density, placer=args.placer,
+                            floorplan=not args.no_floorplan)
     out = Path(args.out)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "timing.md").write_text(design_table(results))
@@ -523,6 +546,9 @@ def main(argv=None) -> int:
     parser.add_argument("--no-ram-output-registers", action="store_true",
                         help="ECP5: time the block RAMs as Yosys maps them (REGMODE NOREG), "
                              "without packing the registers behind them into the RAMs")
+    parser.add_argument("--no-floorplan", action="store_true",
+                        help="with --design: place the cluster RAMs freely, not at sites in "
+                             "the array's order (gen/floorplan.py)")
     parser.add_argument("--json", help="also write the result as JSON to this file")
     args = parser.parse_args(argv)
     try:
