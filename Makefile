@@ -101,12 +101,13 @@ TIMING_DENSITY ?=
 # nextpnr's placer (gen/timing.py, PLACERS): static (the default here), heap (nextpnr's own
 # default, the one TIMING_DENSITY applies to) or sa.
 TIMING_PLACER ?= static
-# Cluster RAMs at DP16KD sites in the array's order (gen/floorplan.py); no: placed freely
-TIMING_FLOORPLAN ?= yes
+# yes: the cluster RAMs at DP16KD sites in the array's order (gen/floorplan.py), not placed
+# freely by nextpnr
+TIMING_FLOORPLAN ?= no
 timing: $(STAMP)
 	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) \
 		--router $(TIMING_ROUTER) --placer $(TIMING_PLACER) \
-		$(if $(filter no,$(TIMING_FLOORPLAN)),--no-floorplan) \
+		$(if $(filter yes,$(TIMING_FLOORPLAN)),--floorplan) \
 		$(if $(TIMING_SPEED),--speed $(TIMING_SPEED)) \
 		$(if $(TIMING_DENSITY),--density $(TIMING_DENSITY)) --out build/timing
 

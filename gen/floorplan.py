@@ -21,7 +21,12 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["EBR_SITES", "cluster_ram_sites", "constrain_cluster_rams"]
+__all__ = ["EBR_SITES", "CLUSTER_TILES", "cluster_ram_sites", "constrain_cluster_rams"]
+
+#: Tiles (each 8 LUT4 and 8 flip-flops) of the chip per cluster, in X and in Y: a cluster with
+#: its share of the rest is about 350 LUT4 and 300 FF in nextpnr's count (the 30x72 design:
+#: 42,276 and 36,014 for 120 clusters), 44 tiles full or 8x8 at the static placer's 70 %.
+CLUSTER_TILES = 8
 
 #: Per nextpnr-ecp5 device option: the chip's tile grid (columns, rows) and the DP16KD sites,
 #: ``rows`` (tile Y) by ``columns`` (tile X, the site ``EBR0..3`` cycling along the row).
@@ -67,10 +72,14 @@ def cluster_ram_sites(grid, device: str = "85k") -> dict:
     if sum(room.values()) < rows:
         raise ValueError(f"{rows}x{cols} clusters do not fit the {device} device's DP16KD rows "
                          f"in order ({len(site_ys)} rows of {len(site_xs)} sites)")
-    height = chip["grid"][1]
+    width, height = chip["grid"]
+    # The array's region: a footprint per cluster, centred on the chip, at most the chip.
+    region_w = min(width, cols * CLUSTER_TILES)
+    region_h = min(height, rows * CLUSTER_TILES)
+    x0, y0 = (width - region_w) / 2, (height - region_h) / 2
     in_row: dict[int, list[int]] = {}
     for i in range(rows):
-        share = (i + 0.5) * height / rows
+        share = y0 + (i + 0.5) * region_h / rows
         y = min((y for y in site_ys if room[y]), key=lambda y: abs(y - share))
         room[y] -= 1
         in_row.setdefault(y, []).append(i)
@@ -78,11 +87,17 @@ def cluster_ram_sites(grid, device: str = "85k") -> dict:
     n = len(site_xs)
     for y, cluster_rows in in_row.items():
         k = len(cluster_rows)
+        start = 0
         for j in range(cols):
-            # Column j's run of k sites, the runs spread evenly over the row.
-            start = round(j * (n - k) / (cols - 1)) if cols > 1 else (n - k) // 2
+            # Column j's run of k neighbouring sites, nearest its share of the region's width,
+            # after column j - 1's run and leaving room for the columns after it.
+            want = x0 + (j + 0.5) * region_w / cols
+            last = n - k * (cols - j)
+            start = min(range(start, last + 1),
+                        key=lambda s: abs(sum(site_xs[s:s + k]) / k - want))
             for q, i in enumerate(cluster_rows):
                 sites[(i, j)] = f"X{site_xs[start + q]}/Y{y}/EBR{(start + q) % 4}"
+            start += k
     return sites
 
 

@@ -441,7 +441,7 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
                   timeout: float | None = None, progress=None,
                   router: str = ROUTERS[0], ram_output_registers: bool = True,
                   speed: int | None = None, density: float | None = None,
-                  placer: str | None = None, floorplan: bool = True) -> dict:
+                  placer: str | None = None, floorplan: bool = False) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
     Seeds run one after the other (``jobs=1``): a whole-design run takes minutes and the
@@ -510,7 +510,7 @@ def _design_main(args) -> int:
                             router=args.router,
                             ram_output_registers=not args.no_ram_output_registers,
                             speed=args.speed, density=args.density, placer=args.placer,
-                            floorplan=not args.no_floorplan)
+                            floorplan=args.floorplan)
     out = Path(args.out)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "timing.md").write_text(design_table(results))
@@ -546,9 +546,9 @@ def main(argv=None) -> int:
     parser.add_argument("--no-ram-output-registers", action="store_true",
                         help="ECP5: time the block RAMs as Yosys maps them (REGMODE NOREG), "
                              "without packing the registers behind them into the RAMs")
-    parser.add_argument("--no-floorplan", action="store_true",
-                        help="with --design: place the cluster RAMs freely, not at sites in "
-                             "the array's order (gen/floorplan.py)")
+    parser.add_argument("--floorplan", action="store_true",
+                        help="with --design: the cluster RAMs at DP16KD sites in the array's "
+                             "order (gen/floorplan.py), not placed freely")
     parser.add_argument("--json", help="also write the result as JSON to this file")
     args = parser.parse_args(argv)
     try:
@@ -557,6 +557,8 @@ def main(argv=None) -> int:
         except ValueError:
             raise ValueError(f"--seeds must be comma-separated integers, not {args.seeds!r}") \
                 from None
+        if args.floorplan and not args.design:
+            raise ValueError("--floorplan is for --design: a Verilog file names no cluster grid")
         if args.design:
             return _design_main(args)
         if not args.verilog or not args.top:

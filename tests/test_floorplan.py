@@ -51,6 +51,12 @@ def test_no_room_or_no_table_is_a_clear_error():
         cluster_ram_sites((0, 3))
 
 
+def test_floorplan_needs_a_design_size(tmp_path, capsys):
+    assert timing.main([str(tmp_path / "any.v"), "--top", "any", "--floorplan"]) == 2
+    assert capsys.readouterr().err == ("error: --floorplan is for --design: a Verilog file "
+                                       "names no cluster grid\n")
+
+
 def test_only_cluster_rams_get_a_site():
     cells = {
         "datapath.cluster_1_0.cluster.ram.0.0": {"type": "DP16KD", "attributes": {}},
