@@ -17,10 +17,10 @@ host/robot interface.
              | Border  |------------------+        window (robot node and its
              +---------+                           4 neighbours) -> Decision
 
-The robot's window (:mod:`hdl.window`) is four registered multiplexer stages (column band,
-row band, row offset, column offset) over the array's bits and the border nodes' bits and a
-register stage by the decision, so the decision module
-sees the five streams ``WINDOW_LATENCY`` cycles after the nodes do.
+The robot's window (:mod:`hdl.window`) is a tap per cluster over its nodes' bits and the bits
+around them (two registered stages, column offset and row offset), two registered levels of
+OR over the taps and a register stage by the decision, so the decision module sees the five
+streams ``WINDOW_LATENCY`` cycles after the nodes do.
 """
 
 from __future__ import annotations

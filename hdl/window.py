@@ -6,32 +6,37 @@ on the array's edges, border nodes. They are picked out of the *padded* matrix o
 ``rows + 2`` by ``cols + 2``, the array's node bits framed by the border nodes' bits (the
 corners are never a neighbour and read 0). The robot's node is ``(y + 1, x + 1)`` there.
 
-Picking 5 bits out of 4,900 in one multiplexer is a deep, wide tree; the window cuts it into
-four registered stages along the cluster grid, so that each stage is a small multiplexer, and
-registers the five streams once more, at the decision's end::
+Picking 5 bits out of 4,900 in one multiplexer is a deep, wide tree. The window cuts it into
+registered stages, and the first two sit by the clusters: every cluster has a *tap* that picks
+the five streams out of its own patch, the padded rows ``i * cr .. + cr + 1`` and columns
+``j * cc .. + cc + 1`` (its nodes and the nodes around them), and gives 0 unless the robot is
+on one of its nodes; then an OR of the taps::
 
-    stage 1  column band: the cols + 2 padded columns  x // cc * cc .. + cc + 1  (cc + 2 wide),
-             one of grid_cols bands, for every padded row
-    stage 2  row band: padded rows  y // cr * cr .. + cr + 1  of that band (cr + 2 high), one
-             of grid_rows bands: a (cr + 2) x (cc + 2) patch
-    stage 3  the patch's rows y % cr .. + 2 (the robot's row and the rows above and below it),
-             one of cr row offsets
-    stage 4  the five bits at column offset x % cc of those rows, one of cc offsets
+    stage 1  per cluster: the padded columns x % cc .. + 2 of its patch (the robot's column and
+             the ones left and right of it), one of cc column offsets
+    stage 2  per cluster: the five bits at row offset y % cr, one of cr row offsets, masked by
+             "the robot is in this cluster" (y // cr == i and x // cc == j)
+    stage 3  OR of groups of ceil(sqrt(n)) taps, the n clusters in raster order
+    stage 4  OR of the groups
     stage 5  the five streams again: the stages before sit by the array's bits, the decision
              module elsewhere (one 5.2 ns net between them at 24x36, 5.3 ns at 12x18)
 
-(stage 3 and 4 were one: an 18:1 multiplexer of the 12x18 design's 3x6 clusters, a critical
-path at 6.9 ns on the ECP5.)
+(Until December 2026 stages 1 and 2 picked a column band out of every padded row and then a row
+band out of those, each a multiplexer across the whole array: at 30x72 every node's bit crossed
+the chip to its row's multiplexer, the most overused kind of net in router2's heatmap.)
 
 The selects (band indices and offsets) are registered from ``x`` and ``y``, then once more,
-the column band as a copy for every group of ``cr`` padded rows, next to the rows it selects
-(one register driving every row's stage 1 was a chip-wide net, 12.2 ns of routing at 24x36):
-stage 1 uses them :data:`SELECT_LATENCY` cycles after ``x`` and ``y``. They are static while
-the robot stays on its node. The streams come out :data:`WINDOW_LATENCY` cycles after the
-nodes send them.
+as a copy per row of clusters, next to the taps they select (one register driving every
+cluster's tap would be a chip-wide net; one driving every padded row was 12.2 ns of routing
+at 24x36): stage 1 uses them :data:`SELECT_LATENCY` cycles after ``x`` and ``y``, stage 2 a
+copy of the row offset and the band match a cycle later. They are static while the robot
+stays on its node. The streams come out :data:`WINDOW_LATENCY` cycles after the nodes send
+them.
 """
 
 from __future__ import annotations
+
+import math
 
 from amaranth.hdl import Array as ValueArray
 from amaranth.hdl import Cat, Const, Module, Signal
@@ -43,6 +48,14 @@ from hdl.params import HarmonicConfig
 from hdl.position import divmod_tables
 
 __all__ = ["Window", "WINDOW_LATENCY", "SELECT_LATENCY"]
+
+
+def _or(words):
+    """Bitwise OR of equally wide values."""
+    out = words[0]
+    for word in words[1:]:
+        out = out | word
+    return out
 
 #: Register stages between the nodes' bits and the window's outputs.
 WINDOW_LATENCY = 5
@@ -114,57 +127,65 @@ class Window(wiring.Component):
         x_band, x_off = divmod_tables(self.x, cc, C)
         y_band, y_off = divmod_tables(self.y, cr, R)
         m.d.sync += [band_x.eq(x_band), off_x.eq(x_off), band_y.eq(y_band), off_y.eq(y_off)]
-        # The column band once more, a copy per group of cr padded rows; the others in step.
-        groups = (R + 2 + cr - 1) // cr
-        # Equal copies: marked so that synthesis does not merge them back into one (hdl.bus_tree).
-        band_x_copy = [Signal.like(band_x, name=f"window_band_x_{g}", attrs=dict(REPLICA_ATTRS))
-                       for g in range(groups)]
-        off_x0, off_y0, band_y0 = Signal.like(off_x), Signal.like(off_y), Signal.like(band_y)
-        m.d.sync += [copy.eq(band_x) for copy in band_x_copy]
-        m.d.sync += [off_x0.eq(off_x), off_y0.eq(off_y), band_y0.eq(band_y)]
+        # Once more, a copy per row of clusters (they lie side by side, a row of the chip):
+        # one register driving every cluster's tap would be a chip-wide net.
+        row_selects = []
+        for i in range(gr):
+            # Equal copies: marked so that synthesis does not merge them (hdl.bus_tree).
+            copies = tuple(Signal.like(sig, name=f"window_{what}_{i}", attrs=dict(REPLICA_ATTRS))
+                           for what, sig in (("band_x", band_x), ("band_y", band_y),
+                                             ("off_x", off_x), ("off_y", off_y)))
+            m.d.sync += [copy.eq(sig) for copy, sig in zip(copies, (band_x, band_y, off_x,
+                                                                      off_y))]
+            row_selects.append(copies)
 
-        # -- stage 1: column band of every padded row --------------------------------------
-        cols = []
-        for r, row in enumerate(padded):
-            bands = ValueArray(Cat(*row[j * cc: j * cc + cc + 2]) for j in range(gc))
-            sig = Signal(cc + 2, name=f"window_cols_{r}")
-            m.d.sync += sig.eq(bands[band_x_copy[r // cr]])
-            cols.append(sig)
-        off_x1, off_y1, band_y1 = Signal.like(off_x), Signal.like(off_y), Signal.like(band_y)
-        m.d.sync += [off_x1.eq(off_x0), off_y1.eq(off_y0), band_y1.eq(band_y0)]
+        # -- stages 1 and 2: a tap per cluster, on its own nodes and the ones around it -----
+        taps = []
+        for i in range(gr):
+            bx, by, ox, oy = row_selects[i]
+            for j in range(gc):
+                # The cluster's patch: padded rows i*cr .. +cr+1, columns j*cc .. +cc+1.
+                patch = [padded[i * cr + r][j * cc: j * cc + cc + 2] for r in range(cr + 2)]
 
-        # -- stage 2: row band of those columns: a (cr + 2) x (cc + 2) patch ---------------
-        bands = ValueArray(Cat(*cols[i * cr: i * cr + cr + 2]) for i in range(gr))
-        patch = Signal((cr + 2) * (cc + 2), name="window_patch")
-        m.d.sync += patch.eq(bands[band_y1])
-        off_x2, off_y2 = Signal.like(off_x), Signal.like(off_y)
-        m.d.sync += [off_x2.eq(off_x1), off_y2.eq(off_y1)]
+                def column(r, dx):
+                    """Bit ox + 1 + dx of patch row r."""
+                    return ValueArray(patch[r][ox_ + 1 + dx] for ox_ in range(cc))[ox]
 
-        # -- stage 3: the three patch rows around the robot's row -------------------------
-        rows = []
-        for dy in (-1, 0, 1):
-            options = ValueArray(patch[(oy + 1 + dy) * (cc + 2): (oy + 2 + dy) * (cc + 2)]
-                                 for oy in range(cr))
-            sig = Signal(cc + 2, name=f"window_row_{dy + 1}")
-            m.d.sync += sig.eq(options[off_y2])
-            rows.append(sig)
-        off_x3 = Signal.like(off_x)
-        m.d.sync += off_x3.eq(off_x2)
+                # Stage 1: the robot's column and the ones left and right of it.
+                mid = Signal(cr + 2, name=f"window_mid_{i}_{j}")
+                west = Signal(cr, name=f"window_west_{i}_{j}")
+                east = Signal(cr, name=f"window_east_{i}_{j}")
+                here = Signal(name=f"window_here_{i}_{j}")
+                oy1 = Signal.like(oy, name=f"window_off_y_{i}_{j}")
+                m.d.sync += [
+                    mid.eq(Cat(column(r, 0) for r in range(cr + 2))),
+                    west.eq(Cat(column(r, -1) for r in range(1, cr + 1))),
+                    east.eq(Cat(column(r, 1) for r in range(1, cr + 1))),
+                    here.eq((by == i) & (bx == j)),
+                    oy1.eq(oy),
+                ]
 
-        # -- stage 4: the five streams at the robot's column offset ------------------------
-        def pick(row, dx):
-            """Bit off_x + 1 + dx of a patch row."""
-            return ValueArray(row[ox + 1 + dx] for ox in range(cc))[off_x3]
+                # Stage 2: the five streams at the robot's row, 0 unless the robot is here.
+                def row(bits, dy):
+                    """Bit oy + dy of ``bits``."""
+                    return ValueArray(bits[oy_ + dy] for oy_ in range(cr))[oy1]
 
-        north, here, south = rows
-        picked = {name: Signal(name=f"window_{name}") for name in "hnswe"}
-        m.d.sync += [
-            picked["h"].eq(pick(here, 0)),
-            picked["n"].eq(pick(north, 0)),
-            picked["s"].eq(pick(south, 0)),
-            picked["w"].eq(pick(here, -1)),
-            picked["e"].eq(pick(here, 1)),
-        ]
+                tap = Signal(5, name=f"window_tap_{i}_{j}")
+                m.d.sync += tap.eq(Cat(row(mid, 1), row(mid, 0), row(east, 0), row(mid, 2),
+                                       row(west, 0)) & here.replicate(5))
+                taps.append(tap)
+
+        # -- stages 3 and 4: the OR of the taps, two levels of ceil(sqrt(n)) inputs ---------
+        fanin = max(2, math.isqrt(len(taps) - 1) + 1)
+        groups = []
+        for g in range(0, len(taps), fanin):
+            reg = Signal(5, name=f"window_or_{g // fanin}")
+            m.d.sync += reg.eq(_or(taps[g:g + fanin]))
+            groups.append(reg)
+        assert len(groups) <= fanin
+        picked = Signal(5, name="window_picked")
+        m.d.sync += picked.eq(_or(groups))
+        picked = dict(zip("hnesw", picked))
 
         # -- stage 5: the streams registered again, for the placer to put by the decision --
         m.d.sync += [getattr(self, name).eq(bit) for name, bit in picked.items()]

@@ -13,6 +13,10 @@ from hdl.window import WINDOW_LATENCY, Window
 CONFIGS = [
     HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(1, 2), pmax=12),
     HarmonicConfig(array=(9, 12), cluster=(3, 4), blocks=(1, 1), pmax=8),
+    # One cluster (one tap, the OR trees of one input), and 5x4 = 20 clusters (taps ORed in
+    # groups of 5, the last group short of none; 4 groups).
+    HarmonicConfig(array=(3, 6), cluster=(3, 6), blocks=(1, 1), pmax=8),
+    HarmonicConfig(array=(15, 24), cluster=(3, 6), blocks=(1, 1), pmax=8),
 ]
 
 
@@ -56,7 +60,8 @@ def rtl_run(config, frames, positions):
     return got
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=["6x12", "9x12_clusters_3x4"])
+@pytest.mark.parametrize("config", CONFIGS, ids=["6x12", "9x12_clusters_3x4", "3x6_one_cluster",
+                                                  "15x24_20_clusters"])
 def test_window_picks_the_robots_streams(config):
     R, C = config.array
     rng = np.random.default_rng(7)
