@@ -156,7 +156,8 @@ class Window(wiring.Component):
                 west = Signal(cr, name=f"window_west_{i}_{j}")
                 east = Signal(cr, name=f"window_east_{i}_{j}")
                 here = Signal(name=f"window_here_{i}_{j}")
-                oy1 = Signal.like(oy, name=f"window_off_y_{i}_{j}")
+                # The row offset once more, the tap's own (a marked copy, as above).
+                oy1 = Signal.like(oy, name=f"window_off_y_{i}_{j}", attrs=dict(REPLICA_ATTRS))
                 m.d.sync += [
                     mid.eq(Cat(column(r, 0) for r in range(cr + 2))),
                     west.eq(Cat(column(r, -1) for r in range(1, cr + 1))),
@@ -183,9 +184,9 @@ class Window(wiring.Component):
             m.d.sync += reg.eq(_or(taps[g:g + fanin]))
             groups.append(reg)
         assert len(groups) <= fanin
-        picked = Signal(5, name="window_picked")
-        m.d.sync += picked.eq(_or(groups))
-        picked = dict(zip("hnesw", picked))
+        streams = Signal(5, name="window_streams")
+        m.d.sync += streams.eq(_or(groups))
+        picked = dict(zip("hnesw", streams))
 
         # -- stage 5: the streams registered again, for the placer to put by the decision --
         m.d.sync += [getattr(self, name).eq(bit) for name, bit in picked.items()]
