@@ -40,7 +40,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from gen.bram_outreg import absorb_output_registers
-from gen.floorplan import constrain_cluster_rams
+from gen.floorplan import cluster_ram_sites, constrain_cluster_rams
 from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
@@ -317,6 +317,8 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         raise ValueError(f"top must be a module name, not {top!r}")
     device = device or fam["device"]
     package = package or fam["package"]
+    if cluster_grid is not None:
+        cluster_ram_sites(cluster_grid, device)  # no site table or no room: fail before Yosys
     yosys = find_tool("yosys")
     nextpnr = find_tool(fam["pnr"])
 

@@ -146,6 +146,8 @@ def test_the_netlist_nextpnr_reads_carries_the_sites(two_clusters_v, tmp_path):
     assert len(bels) == 2
     with pytest.raises(ValueError, match="the cluster floorplan is the ECP5's"):
         estimate_fmax(two_clusters_v, "two", family="ice40", cluster_grid=(1, 2))
+    with pytest.raises(ValueError, match="no DP16KD site table for device '25k'"):
+        estimate_fmax(two_clusters_v, "two", device="25k", cluster_grid=(1, 2))
 
 
 @pytest.mark.slow
