@@ -8,13 +8,17 @@ each other in the array landed up to 50 tiles apart, and no router finished the 
 anchors: each cluster's one DP16KD gets a site (nextpnr's ``BEL`` attribute on the cell, a
 user placement the placer keeps) so that the RAMs lie in the array's row and column order,
 and the placer pulls every cluster's nodes to its RAM. The other cells, the border RAMs
-included, are placed as before.
+included, are placed as before. (Measured: the grid then stays a grid, but the large size was
+still too congested to route, and the 12x18 design gained nothing, so ``gen.timing`` uses it
+only when asked, ``--floorplan``.)
 
 The 85F's 208 DP16KD sites lie in four rows of 52 (what nextpnr 0.11.1 placed a design of 208
-DP16KD on): :data:`EBR_SITES`. Cluster row ``i`` goes to the site row nearest its share of the
-chip's height, ``(i + 0.5) / rows``, as long as that row has room for a row of clusters; in
-a site row, column ``j`` takes a run of neighbouring sites, one per cluster row there, spread
-over the row's width in the array's column order.
+DP16KD on): :data:`EBR_SITES`. The array gets a region of :data:`CLUSTER_TILES` tiles a side
+per cluster, centred on the chip (at most the chip: spread over the whole chip, the 12x18
+design's control lost 6.7 ns on the way to its far clusters). Cluster row ``i`` goes to the
+site row nearest its share of the region's height, ``(i + 0.5) / rows``, as long as that row
+has room for a row of clusters; in a site row, column ``j`` takes a run of neighbouring sites,
+one per cluster row there, nearest its share of the region's width, in column order.
 """
 
 from __future__ import annotations
