@@ -26,7 +26,33 @@ from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
 from hdl.params import ARRAY_READ_STAGES, FLAG_OR_FANIN, HOST_PORT_LATENCY, HarmonicConfig
 
-__all__ = ["ArrayDatapath", "Array"]
+__all__ = ["ArrayDatapath", "Array", "read_groups"]
+
+
+def _or(words):
+    """Bitwise OR of equally wide values."""
+    out = words[0]
+    for word in words[1:]:
+        out = out | word
+    return out
+
+
+def read_groups(rows: int, cols: int) -> list[list[int]]:
+    """Groups of the array's read multiplexer: squares of ``s`` x ``s`` clusters of a
+    ``rows`` x ``cols`` cluster grid, ``s = round(n ** 0.25)`` for ``n`` clusters (about
+    ``sqrt(n)`` groups of about ``sqrt(n)`` clusters), in raster order of the squares.
+
+    Returns
+    -------
+    list of list of int
+        Each group's clusters, raster indices ``i * cols + j``; every cluster in one group.
+    """
+    if not all(isinstance(v, int) and v >= 1 for v in (rows, cols)):
+        raise ValueError(f"the cluster grid must be positive integers, not {rows!r} x {cols!r}")
+    side = max(1, round((rows * cols) ** 0.25))
+    return [[i * cols + j for i in range(r0, min(rows, r0 + side))
+             for j in range(c0, min(cols, c0 + side))]
+            for r0 in range(0, rows, side) for c0 in range(0, cols, side)]
 
 
 def _check_config(config) -> HarmonicConfig:
@@ -167,38 +193,37 @@ class ArrayDatapath(wiring.Component):
         # one register drove every RAM's write data at 48 clusters (13 ns of routing).
         addrs = fan_out(m, host.addr, len(flat), name="host_addr", stages=stages)
         wdatas = fan_out(m, host.wdata, len(flat), name="host_wdata", stages=stages)
-        wes = fan_out(m, Cat(host.we, host.cluster), len(flat), name="host_we", stages=stages,
-                      leaf=lambda k, up: up[0] & (up[1:] == k))
+        # The write strobe's leaf copy is decoded for its cluster, and so is the read select:
+        # bit 0 "write here", bit 1 "read here" (one tree for both).
+        leaves = fan_out(m, Cat(host.we, host.cluster), len(flat), name="host_we",
+                         stages=stages,
+                         leaf=lambda k, up: Cat(up[0] & (up[1:] == k), up[1:] == k))
         for k, cl_k in enumerate(flat):
             m.d.comb += [cl_k.host.addr.eq(addrs[k]), cl_k.host.wdata.eq(wdatas[k]),
-                         cl_k.host.we.eq(wes[k])]
+                         cl_k.host.we.eq(leaves[k][0])]
         # The clusters' words are BUS_TREE_STAGES + HOST_PORT_LATENCY cycles late. The read
-        # multiplexer has ARRAY_READ_STAGES = 1 register: groups of `2**low` clusters
-        # consecutive in raster order (neighbours), each multiplexed into a register that can
-        # sit near their RAMs, then the groups into the port. Each select is the cluster index
-        # as late as its data.
+        # multiplexer has ARRAY_READ_STAGES = 1 register. Each cluster gives its word only
+        # when it is the one read ("read here", a copy of its own delayed as long as the word,
+        # so the mask sits by its RAM); squares of clusters (read_groups) OR their masked
+        # words into a register near them, and the port ORs the groups. Until December 2026
+        # the groups were runs of clusters in raster order, multiplexed by selects copied per
+        # group: at 30x72 a run was 48 nodes wide, and the RAMs' words on their way to it the
+        # second most overused kind of net in router2's heatmap.
         if ARRAY_READ_STAGES != 1:
             raise ValueError(f"the array's read multiplexer has one register stage, not "
                              f"ARRAY_READ_STAGES = {ARRAY_READ_STAGES}")
-        sel = delayed(m, host.cluster, stages + HOST_PORT_LATENCY, name="read_sel")
-        low = (len(flat) - 1).bit_length() // 2
-        groups = [flat[g:g + (1 << low)] for g in range(0, len(flat), 1 << low)]
-        # Every group multiplexes with a select of its own, through a tree like the port's
-        # and then staged next to it: one select register for every group's multiplexer was
-        # a chip-wide net at 48 clusters (5.5 ns of routing, the medium size's critical path).
-        group_sels = [delayed(m, copy, HOST_PORT_LATENCY, name=f"read_sel_{g}", replica=True)
-                      for g, copy in enumerate(fan_out(m, host.cluster[:low], len(groups),
-                                                       name="read_sel_tree", stages=stages))
-                      ] if low else []
+        masked = []
+        for k, cl_k in enumerate(flat):
+            here = delayed(m, leaves[k][1], HOST_PORT_LATENCY, name=f"read_here_{k}",
+                           replica=True)
+            masked.append(cl_k.host.rdata & here.replicate(len(host.rdata)))
         picked = []
-        for g, group in enumerate(groups):
+        for g, group in enumerate(read_groups(gr, gc)):
             word = Signal.like(host.rdata, name=f"read_group_{g}")
-            words = ValueArray(cl.host.rdata for cl in group)
-            m.d.sync += word.eq(words[group_sels[g]] if low else words[0])
+            m.d.sync += word.eq(_or([masked[k] for k in group]))
             picked.append(word)
-        group_sel = delayed(m, sel[low:], ARRAY_READ_STAGES, name="read_group_sel")
         m.d.comb += [
-            host.rdata.eq(ValueArray(picked)[group_sel] if len(picked) > 1 else picked[0]),
+            host.rdata.eq(_or(picked)),
             host.stuck.eq(ValueArray(cl.stuck_map for cl in flat)[host.cluster]),
             self.cluster_changed.eq(Cat(cl.changed for cl in flat)),
         ]

@@ -1,6 +1,7 @@
 """The register tree of the control bus and the host word port (hdl/bus_tree.py): delays, marks,
 copies that stay copies, the levels over the clusters."""
 
+import re
 import subprocess
 
 import pytest
@@ -11,7 +12,7 @@ from amaranth.lib.wiring import In, Out
 from amaranth.sim import Simulator
 
 from gen.timing import KEEP_REPLICAS, ToolNotFoundError, find_tool
-from hdl.array import ArrayDatapath
+from hdl.array import ArrayDatapath, read_groups
 from hdl.bus_tree import (COUNTER_INPUTS, REPLICA_ATTRS, BusStage, delayed, fan_out, tree_fanout,
                           tree_levels)
 from hdl.links import ControlBus
@@ -188,5 +189,68 @@ def test_datapath_builds_the_tree_for_two_levels():
         assert f"bus_stage_l1_{q} " in text and f"host_addr_l1_{q};" in text
     for k in range(18):
         assert f"bus_stage_{k // 9}_{k % 9} " in text
-        assert f"host_wdata_l2_{k};" in text and f"host_we_l2_{k};" in text
+        assert f"host_wdata_l2_{k};" in text and re.search(rf"\bhost_we_l2_{k}\b", text)
     assert "bus_stage_l1_4 " not in text and "host_addr_l1_4;" not in text
+
+
+@pytest.mark.parametrize("grid", [(1, 1), (1, 4), (4, 3), (2, 9), (8, 6), (10, 12), (22, 12)])
+def test_read_groups_are_squares_covering_every_cluster_once(grid):
+    rows, cols = grid
+    groups = read_groups(rows, cols)
+    flat = sorted(k for g in groups for k in g)
+    assert flat == list(range(rows * cols))
+    side = max(1, round((rows * cols) ** 0.25))
+    for g in groups:
+        ii, jj = {k // cols for k in g}, {k % cols for k in g}
+        assert len(ii) <= side and len(jj) <= side and len(g) == len(ii) * len(jj)
+        assert max(ii) - min(ii) == len(ii) - 1 and max(jj) - min(jj) == len(jj) - 1
+    assert len(groups) == -(-rows // side) * -(-cols // side)
+
+
+def test_read_groups_check_the_grid():
+    with pytest.raises(ValueError, match="positive integers"):
+        read_groups(0, 3)
+
+
+def test_datapath_reads_back_to_back_through_the_masked_groups():
+    """36 clusters in 9 groups of 2x2, two tree levels: a write to every cluster, then a read
+    of a different cluster and address every cycle, each answered ARRAY_PORT_LATENCY cycles
+    later with that cluster's word (no select copy per group is left in the netlist)."""
+    config = HarmonicConfig(array=(6, 108), cluster=(3, 6), blocks=(1, 1), pmax=16,
+                            schedule=(8,))
+    assert config.cluster_grid == (2, 18) and config.BUS_TREE_STAGES == 2
+    assert len(read_groups(*config.cluster_grid)) == 9
+    dut = ArrayDatapath(config)
+    n, latency = config.n_clusters, config.ARRAY_PORT_LATENCY
+    text = verilog.convert(ArrayDatapath(config), name="dp", emit_src=False)
+    assert "read_sel" not in text and "read_here_35_q1" in text and "read_group_8 " in text
+
+    def word(k, a):
+        return (k * 7919 + a * 131) % (1 << 18)
+
+    addrs = [(k * 5 + 3) % 64 for k in range(n)]
+    got = {}
+
+    async def bench(ctx):
+        for k in range(n):
+            ctx.set(dut.host.cluster, k)
+            ctx.set(dut.host.addr, addrs[k])
+            ctx.set(dut.host.wdata, word(k, addrs[k]))
+            ctx.set(dut.host.we, 1)
+            await ctx.tick()
+        ctx.set(dut.host.we, 0)
+        await ctx.tick().repeat(latency)
+        order = [(k * 7) % n for k in range(n)]            # every cluster, not in raster order
+        for t in range(n + latency - 1):
+            if t < n:
+                ctx.set(dut.host.cluster, order[t])
+                ctx.set(dut.host.addr, addrs[order[t]])
+            await ctx.tick()
+            if 0 <= t + 1 - latency < n:
+                got[order[t + 1 - latency]] = ctx.get(dut.host.rdata)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    assert got == {k: word(k, addrs[k]) for k in range(n)}
