@@ -38,8 +38,7 @@ from __future__ import annotations
 
 import math
 
-from amaranth.hdl import Array as ValueArray
-from amaranth.hdl import Cat, Const, Module, Signal
+from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -56,6 +55,21 @@ def _or(words):
     for word in words[1:]:
         out = out | word
     return out
+
+def _mux(values, sel):
+    """``values[sel]`` as a tree of 2:1 multiplexers, select bit 0 first (an odd one out
+    goes up a level as it is). For ``sel < len(values)``; above, some element.
+
+    Yosys maps an ``Array`` of 6 to 6 LUT4 (xc4v, two MUXF5) and this tree to 4 LUT3, a
+    MUXF5 and an inverter: the window has 16 such multiplexers a cluster."""
+    level = list(values)
+    for bit in range(len(sel)):
+        if len(level) == 1:
+            break
+        level = [Mux(sel[bit], level[k + 1], level[k]) if k + 1 < len(level) else level[k]
+                 for k in range(0, len(level), 2)]
+    return level[0]
+
 
 #: Register stages between the nodes' bits and the window's outputs.
 WINDOW_LATENCY = 5
@@ -149,7 +163,7 @@ class Window(wiring.Component):
 
                 def column(r, dx):
                     """Bit ox + 1 + dx of patch row r."""
-                    return ValueArray(patch[r][ox_ + 1 + dx] for ox_ in range(cc))[ox]
+                    return _mux([patch[r][ox_ + 1 + dx] for ox_ in range(cc)], ox)
 
                 # Stage 1: the robot's column and the ones left and right of it.
                 mid = Signal(cr + 2, name=f"window_mid_{i}_{j}")
@@ -169,7 +183,7 @@ class Window(wiring.Component):
                 # Stage 2: the five streams at the robot's row, 0 unless the robot is here.
                 def row(bits, dy):
                     """Bit oy + dy of ``bits``."""
-                    return ValueArray(bits[oy_ + dy] for oy_ in range(cr))[oy1]
+                    return _mux([bits[oy_ + dy] for oy_ in range(cr)], oy1)
 
                 tap = Signal(5, name=f"window_tap_{i}_{j}")
                 m.d.sync += tap.eq(Cat(row(mid, 1), row(mid, 0), row(east, 0), row(mid, 2),
