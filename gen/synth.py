@@ -28,7 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from gen.timing import KEEP_REPLICAS, ToolNotFoundError, find_tool
+from gen.timing import KEEP_REPLICAS, ToolNotFoundError, find_tool, silent_failure
 from gen.verilog import write_unit
 from hdl.params import HarmonicConfig
 from sim.paper import DEVICE, PAPER
@@ -111,9 +111,10 @@ def synth_modules(verilog_path, top: str, *, timeout: float | None = 1800) -> di
         script = (f"read_verilog design.v; {KEEP_REPLICAS}; synth_xilinx -family xc4v -top {top}; "
                   f"xilinx_srl -fixed -minlen 3; techmap -map +/xilinx/cells_map.v; "
                   f"opt_clean; tee -q -o stat.json stat -json")
+        yosys = yosys_command()
         t0 = time.monotonic()
         try:
-            proc = subprocess.run([*yosys_command(), "-q", "-p", script], cwd=work,
+            proc = subprocess.run([*yosys, "-q", "-p", script], cwd=work,
                                   capture_output=True, text=True, timeout=timeout)
         except subprocess.TimeoutExpired:
             raise SynthError(f"Yosys took more than {timeout:g} s on {src}") from None
@@ -121,7 +122,7 @@ def synth_modules(verilog_path, top: str, *, timeout: float | None = 1800) -> di
         if proc.returncode != 0:
             lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if "ERROR" in ln]
             raise SynthError(f"Yosys failed on {src}: "
-                             f"{lines[-1] if lines else 'exit status ' + str(proc.returncode)}")
+                             f"{lines[-1] if lines else silent_failure(yosys, proc.returncode)}")
         report = _read_stat(stat.read_text())
 
     def plain(cells):

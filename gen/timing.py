@@ -46,7 +46,7 @@ from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
 __all__ = ["FAMILIES", "DESIGN_SIZES", "ROUTERS", "PLACERS", "ToolNotFoundError", "TimingError",
-           "find_tool", "critical_path", "estimate_fmax", "design_timing", "design_table",
+           "find_tool", "silent_failure", "critical_path", "estimate_fmax", "design_timing", "design_table",
            "format_table", "main"]
 
 #: Per family: Yosys synthesis command, nextpnr tool, default device option and package, and
@@ -137,6 +137,22 @@ def find_tool(tool: str) -> list[str]:
                             f"`pip install yowasp-{tool}` (or put {tool} on PATH)")
 
 
+def silent_failure(cmd: list[str], code: int) -> str:
+    """What to say when ``cmd`` failed with exit status ``code`` and printed no ERROR line.
+
+    The WebAssembly tools (``yowasp-*``) have at most 4 GiB of memory and end like this when
+    they run out of it (the default design's synthesis did, after 20 minutes): the message
+    names the native tool's variable (:func:`find_tool`)."""
+    text = f"exit status {code} and no ERROR line"
+    exe = Path(str(cmd[0])).name if cmd else ""
+    if exe.startswith("yowasp-"):
+        tool = exe[len("yowasp-"):]
+        variable = "HARMONIC_" + tool.upper().replace("-", "_")
+        text += (f" (the WebAssembly {tool} stops so when it runs out of its 4 GiB of memory: "
+                 f"set {variable} to a native {tool}, e.g. Debian's)")
+    return text
+
+
 def _run(cmd: list[str], cwd: Path, log: Path, what: str, timeout: float | None,
          keep: bool) -> float:
     """Run ``cmd`` in ``cwd`` with its output in ``log``; seconds taken."""
@@ -151,7 +167,7 @@ def _run(cmd: list[str], cwd: Path, log: Path, what: str, timeout: float | None,
     if proc.returncode != 0:
         errors = [line.strip() for line in log.read_text(errors="replace").splitlines()
                   if line.lstrip().startswith("ERROR")]
-        detail = errors[-1] if errors else f"exit status {proc.returncode}"
+        detail = errors[-1] if errors else silent_failure(cmd, proc.returncode)
         raise TimingError(f"{what} failed: {detail}{where}")
     return time.monotonic() - start
 
