@@ -20,7 +20,7 @@ from amaranth.hdl import Cat, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.bus_tree import BusStage, delayed, fan_out, tree_parents
+from hdl.bus_tree import BusStage, cluster_order, delayed, fan_out, tree_parents
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
@@ -141,20 +141,23 @@ class ArrayDatapath(wiring.Component):
                     cluster = ClusterInstance(cluster, self.cluster_module)
                 m.submodules[f"cluster_{i}_{j}"] = cluster
         # The bus's tree (hdl/bus_tree.py): BUS_TREE_STAGES levels of one-register copies,
-        # the last one copy per cluster (raster order), each fed by its parent copy.
+        # the last one copy per cluster, each fed by its parent copy. The trees take the
+        # clusters along a Hilbert curve (`order[t]` is the t-th), so that a parent's children
+        # lie together.
+        order = cluster_order(gr, gc)
         stages = self.config.BUS_TREE_STAGES
         level = [wiring.flipped(self.ctrl)]
         for depth, parents in enumerate(tree_parents(len(flat), stages), start=1):
             copies = []
             for q, up in enumerate(parents):
-                name = (f"bus_stage_{q // gc}_{q % gc}" if depth == stages
+                name = (f"bus_stage_{order[q] // gc}_{order[q] % gc}" if depth == stages
                         else f"bus_stage_l{depth}_{q}")
                 m.submodules[name] = stage = BusStage(self.config, stages=1)
                 wiring.connect(m, level[up], stage.i)
                 copies.append(stage.o)
             level = copies
-        for k, cl_k in enumerate(flat):
-            wiring.connect(m, level[k] if stages else wiring.flipped(self.ctrl), cl_k.ctrl)
+        for t, k in enumerate(order):
+            wiring.connect(m, level[t] if stages else wiring.flipped(self.ctrl), flat[k].ctrl)
 
         # Neighbouring clusters see each other's edge nodes; the array's outer edges see the
         # border nodes (0 = obstacle when nothing drives them, as in a one-block array).
@@ -191,13 +194,21 @@ class ArrayDatapath(wiring.Component):
         # Address and data reach every cluster through copies (BUS_TREE_STAGES registers,
         # hdl/bus_tree.py), the write strobe too, decoded for its cluster by the last copy:
         # one register drove every RAM's write data at 48 clusters (13 ns of routing).
-        addrs = fan_out(m, host.addr, len(flat), name="host_addr", stages=stages)
-        wdatas = fan_out(m, host.wdata, len(flat), name="host_wdata", stages=stages)
+        # Leaf t of these trees is cluster order[t], as in the bus's tree.
+        def by_cluster(copies):
+            out = [None] * len(flat)
+            for t, k in enumerate(order):
+                out[k] = copies[t]
+            return out
+
+        addrs = by_cluster(fan_out(m, host.addr, len(flat), name="host_addr", stages=stages))
+        wdatas = by_cluster(fan_out(m, host.wdata, len(flat), name="host_wdata",
+                                    stages=stages))
         # The write strobe's leaf copy is decoded for its cluster, and so is the read select:
         # bit 0 "write here", bit 1 "read here" (one tree for both).
-        leaves = fan_out(m, Cat(host.we, host.cluster), len(flat), name="host_we",
-                         stages=stages,
-                         leaf=lambda k, up: Cat(up[0] & (up[1:] == k), up[1:] == k))
+        leaves = by_cluster(fan_out(
+            m, Cat(host.we, host.cluster), len(flat), name="host_we", stages=stages,
+            leaf=lambda t, up: Cat(up[0] & (up[1:] == order[t]), up[1:] == order[t])))
         for k, cl_k in enumerate(flat):
             m.d.comb += [cl_k.host.addr.eq(addrs[k]), cl_k.host.wdata.eq(wdatas[k]),
                          cl_k.host.we.eq(leaves[k][0])]
@@ -233,7 +244,7 @@ class ArrayDatapath(wiring.Component):
         # into the control's next state. One register per cluster, then stages of
         # FLAG_OR_FANIN inputs: `flag_latency` cycles, which the control waits for.
         for name in ("changed", "stuck"):
-            level = [getattr(cl, name) for cl in flat]
+            level = [getattr(flat[k], name) for k in order]      # the trees' order
             stage = 0
             while True:
                 regs = [Signal(name=f"{name}_or_{stage}_{i}") for i in range(

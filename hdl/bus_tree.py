@@ -12,9 +12,9 @@ BUS_TREE_STAGES`` from the FSM, which the cycle model counts). The array's host 
 a tree of the same depth (:func:`fan_out`): at 48 clusters its write data was one net from
 the owner multiplexer to every RAM, 13 ns of routing.
 
-With ``BUS_TREE_STAGES > 1`` the copies form a tree over the clusters in raster order
-(:func:`tree_parents`): each register of a level feeds at most ``g`` of the next, and the
-last level has one copy per cluster.
+With ``BUS_TREE_STAGES > 1`` the copies form a tree over the clusters along a Hilbert curve
+(:func:`cluster_order`, :func:`tree_parents`): each register of a level feeds at most ``g``
+of the next, and the last level has one copy per cluster.
 
 The copies are equal, and synthesis tools merge equal flip-flops (Yosys ``opt_merge``, XST's
 equivalent register removal), which would rebuild the one chip-wide net. They carry
@@ -32,7 +32,7 @@ from hdl.links import ControlBus
 from hdl.params import HarmonicConfig
 
 __all__ = ["REPLICA_ATTRS", "COUNTER_INPUTS", "delayed", "tree_fanout", "tree_levels", "tree_parents",
-           "fan_out",
+           "cluster_order", "fan_out",
            "BusStage"]
 
 #: Attribute of the registers that must not be merged with their equal copies. XST honours
@@ -112,6 +112,37 @@ def tree_parents(leaves: int, stages: int) -> list[list[int]]:
     return [[q // g for q in range(count)] for count in tree_levels(leaves, stages)]
 
 
+def cluster_order(rows: int, cols: int) -> list[int]:
+    """The clusters of a ``rows`` x ``cols`` grid along a Hilbert curve (over the smallest
+    power-of-two square that holds the grid), as raster indices ``i * cols + j``.
+
+    The trees over the clusters (the bus's and the host port's copies, the Early/Cvg OR
+    trees, the window's OR groups) take their clusters in runs of this order, so that a run
+    is a compact patch of the grid: in raster order a run of 11 of the 30x72 design's 10x12
+    clusters was a whole row of the chip, every copy of a level a net across it. Runs of 11
+    there span 8.1 rows plus columns on average (9 at most) where raster runs span 13.5.
+    """
+    if not all(isinstance(v, int) and v >= 1 for v in (rows, cols)):
+        raise ValueError(f"the cluster grid must be positive integers, not {rows!r} x {cols!r}")
+    side = 1 << (max(rows, cols) - 1).bit_length()
+
+    def distance(k):
+        """Position of cluster k on the curve (the classic xy -> d conversion)."""
+        y, x = divmod(k, cols)
+        d, s = 0, side // 2
+        while s:
+            rx, ry = int(x & s > 0), int(y & s > 0)
+            d += s * s * ((3 * rx) ^ ry)
+            if not ry:
+                if rx:
+                    x, y = side - 1 - x, side - 1 - y
+                x, y = y, x
+            s //= 2
+        return d
+
+    return sorted(range(rows * cols), key=distance)
+
+
 def fan_out(m: Module, value, leaves: int, *, name: str, stages: int,
             leaf=None, replica: bool = True) -> list:
     """``leaves`` copies of ``value``, each ``stages`` registers of ``m`` later, through a tree.
@@ -123,7 +154,7 @@ def fan_out(m: Module, value, leaves: int, *, name: str, stages: int,
     value : Value
         What to copy.
     leaves : int
-        Number of copies at the last level (e.g. one per cluster, raster order).
+        Number of copies at the last level (e.g. one per cluster, :func:`cluster_order`).
     stages : int
         Depth of the tree (:func:`tree_levels`); 0 returns ``value`` for every leaf.
     leaf : callable, optional

@@ -16,10 +16,13 @@ on one of its nodes; then an OR of the taps::
              the ones left and right of it), one of cc column offsets
     stage 2  per cluster: the five bits at row offset y % cr, one of cr row offsets, masked by
              "the robot is in this cluster" (y // cr == i and x // cc == j)
-    stage 3  OR of groups of ceil(sqrt(n)) taps, the n clusters in raster order
+    stage 3  OR of groups of ceil(sqrt(n)) taps, the n clusters along a Hilbert curve
     stage 4  OR of the groups
     stage 5  the five streams again: the stages before sit by the array's bits, the decision
              module elsewhere (one 5.2 ns net between them at 24x36, 5.3 ns at 12x18)
+
+Both stages' multiplexers are trees of 2:1 multiplexers (:func:`_mux`): Yosys maps them to
+62 LUT4 a tap (xc4v), where an ``Array`` of the same bits took 94.
 
 (Until December 2026 stages 1 and 2 picked a column band out of every padded row and then a row
 band out of those, each a multiplexer across the whole array: at 30x72 every node's bit crossed
@@ -42,7 +45,7 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.bus_tree import REPLICA_ATTRS
+from hdl.bus_tree import REPLICA_ATTRS, cluster_order
 from hdl.params import HarmonicConfig
 from hdl.position import divmod_tables
 
@@ -191,6 +194,9 @@ class Window(wiring.Component):
                 taps.append(tap)
 
         # -- stages 3 and 4: the OR of the taps, two levels of ceil(sqrt(n)) inputs ---------
+        # The taps along the trees' Hilbert curve (hdl/bus_tree.py): a group's taps lie
+        # together.
+        taps = [taps[k] for k in cluster_order(gr, gc)]
         fanin = max(2, math.isqrt(len(taps) - 1) + 1)
         groups = []
         for g in range(0, len(taps), fanin):

@@ -13,8 +13,8 @@ from amaranth.sim import Simulator
 
 from gen.timing import KEEP_REPLICAS, ToolNotFoundError, find_tool
 from hdl.array import ArrayDatapath, read_groups
-from hdl.bus_tree import (COUNTER_INPUTS, REPLICA_ATTRS, BusStage, delayed, fan_out, tree_fanout,
-                          tree_levels)
+from hdl.bus_tree import (COUNTER_INPUTS, REPLICA_ATTRS, BusStage, cluster_order, delayed,
+                          fan_out, tree_fanout, tree_levels)
 from hdl.links import ControlBus
 from hdl.params import ARRAY_READ_STAGES, BUS_TREE_FANOUT, HOST_PORT_LATENCY, HarmonicConfig
 
@@ -254,3 +254,25 @@ def test_datapath_reads_back_to_back_through_the_masked_groups():
     sim.add_testbench(bench)
     sim.run()
     assert got == {k: word(k, addrs[k]) for k in range(n)}
+
+
+@pytest.mark.parametrize("grid", [(1, 1), (1, 5), (4, 3), (8, 8), (10, 12), (22, 12)])
+def test_cluster_order_is_a_hilbert_walk_over_every_cluster(grid):
+    rows, cols = grid
+    order = cluster_order(rows, cols)
+    assert sorted(order) == list(range(rows * cols))
+    if rows == cols and rows & (rows - 1) == 0:          # a whole curve: every step a neighbour
+        steps = [abs(a // cols - b // cols) + abs(a % cols - b % cols)
+                 for a, b in zip(order, order[1:])]
+        assert set(steps) <= {1}
+
+
+def test_cluster_order_keeps_the_trees_runs_compact():
+    # The 30x72 design's 10x12 clusters in runs of 11 (its trees' fan-out): rows plus columns
+    # a run spans, at most 9 (a raster run of 11 spans 2 rows and 12 columns).
+    order = cluster_order(10, 12)
+    spans = [len({k // 12 for k in run}) + len({k % 12 for k in run})
+             for run in (order[t:t + 11] for t in range(0, 120, 11))]
+    assert max(spans) <= 9
+    with pytest.raises(ValueError, match="positive integers"):
+        cluster_order(3, 0)
