@@ -124,20 +124,21 @@ class Node(wiring.Component):
         ]
 
         # -- Stable: written bit vs stored bit (own bit two cycles ago) --------------------
-        h_d1 = Signal(reset_less=True)
-        h_d2 = Signal(reset_less=True)
+        # Reset like `h` and the adder's carries (no enable, the global reset): on the ECP5
+        # the two flip-flops of a slice share enable and reset, and reset-less ones found no
+        # slice by their node (30x72: median 17 tiles from `h`, some across the chip).
+        h_d1 = Signal()
+        h_d2 = Signal()
         m.d.sync += [h_d1.eq(h), h_d2.eq(h_d1)]
         # A constant node writes Sat, which its stored bit already is: only a free node's
-        # sum is compared. Reset by `first` only (no global reset): the flip-flop's
-        # synchronous reset takes `first` and its enable `differs`, so no LUT computes
-        # the next state.
+        # sum is compared. Cleared by `first`. The next state is a LUT (no enable, the
+        # global reset, like `h`): with `differs` as its enable every node's flip-flop had
+        # an enable of its own, which on the ECP5 no other flip-flop of a slice shares, and
+        # the placer put it 12 tiles (median) from its cluster at 30x72.
         differs = Signal(attrs={"keep": 1})
-        changed = Signal(reset_less=True)
+        changed = Signal()
         m.d.comb += differs.eq(ctrl.write & ~const & (s ^ h_d2))
-        with m.If(ctrl.first):
-            m.d.sync += changed.eq(0)
-        with m.Elif(differs):
-            m.d.sync += changed.eq(1)
+        m.d.sync += changed.eq(~ctrl.first & (changed | differs))
         m.d.comb += self.changed.eq(changed)
 
         # -- Maximum: "all four neighbours equal the node" during the update pass ----------
