@@ -131,14 +131,18 @@ class Node(wiring.Component):
         h_d2 = Signal()
         m.d.sync += [h_d1.eq(h), h_d2.eq(h_d1)]
         # A constant node writes Sat, which its stored bit already is: only a free node's
-        # sum is compared. Cleared by `first`. The next state is a LUT (no enable, the
-        # global reset, like `h`): with `differs` as its enable every node's flip-flop had
-        # an enable of its own, which on the ECP5 no other flip-flop of a slice shares, and
-        # the placer put it 12 tiles (median) from its cluster at 30x72.
+        # sum is compared. Reset by `first` only (no global reset): the flip-flop's
+        # synchronous reset takes `first` and its enable `differs`, so no LUT computes
+        # the next state. (An enable of its own, which on the ECP5 no other flip-flop of a
+        # slice shares: at 30x72 the placer put it 12 tiles (median) from its cluster. As a
+        # LUT's next state it cost 3 LUT4 a node on the ECP5 and 2 on the Virtex-4.)
         differs = Signal(attrs={"keep": 1})
-        changed = Signal()
+        changed = Signal(reset_less=True)
         m.d.comb += differs.eq(ctrl.write & ~const & (s ^ h_d2))
-        m.d.sync += changed.eq(~ctrl.first & (changed | differs))
+        with m.If(ctrl.first):
+            m.d.sync += changed.eq(0)
+        with m.Elif(differs):
+            m.d.sync += changed.eq(1)
         m.d.comb += self.changed.eq(changed)
 
         # -- Maximum: "all four neighbours equal the node" during the update pass ----------
