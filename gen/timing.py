@@ -46,8 +46,8 @@ from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
 __all__ = ["FAMILIES", "DESIGN_SIZES", "ROUTERS", "PLACERS", "ToolNotFoundError", "TimingError",
-           "find_tool", "silent_failure", "critical_path", "estimate_fmax", "design_timing", "design_table",
-           "format_table", "main"]
+           "find_tool", "silent_failure", "critical_path", "estimate_fmax", "design_timing",
+           "design_table", "format_table", "main"]
 
 #: Per family: Yosys synthesis command, nextpnr tool, default device option and package, and
 #: default placer (:data:`PLACERS`; the static placer ran for more than 10 minutes on a 12-bit

@@ -15,6 +15,9 @@ The cycles a run spends are the control's, counted by the cycle model of ``hdl/p
 
 from __future__ import annotations
 
+from functools import reduce
+from operator import or_
+
 from amaranth.hdl import Array as ValueArray
 from amaranth.hdl import Cat, Module, Signal
 from amaranth.lib import wiring
@@ -27,14 +30,6 @@ from hdl.links import ArrayHostLink, ControlBus, join_edges
 from hdl.params import ARRAY_READ_STAGES, FLAG_OR_FANIN, HOST_PORT_LATENCY, HarmonicConfig
 
 __all__ = ["ArrayDatapath", "Array", "read_groups"]
-
-
-def _or(words):
-    """Bitwise OR of equally wide values."""
-    out = words[0]
-    for word in words[1:]:
-        out = out | word
-    return out
 
 
 def read_groups(rows: int, cols: int) -> list[list[int]]:
@@ -231,10 +226,10 @@ class ArrayDatapath(wiring.Component):
         picked = []
         for g, group in enumerate(read_groups(gr, gc)):
             word = Signal.like(host.rdata, name=f"read_group_{g}")
-            m.d.sync += word.eq(_or([masked[k] for k in group]))
+            m.d.sync += word.eq(reduce(or_, [masked[k] for k in group]))
             picked.append(word)
         m.d.comb += [
-            host.rdata.eq(_or(picked)),
+            host.rdata.eq(reduce(or_, picked)),
             host.stuck.eq(ValueArray(cl.stuck_map for cl in flat)[host.cluster]),
             self.cluster_changed.eq(Cat(cl.changed for cl in flat)),
         ]

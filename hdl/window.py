@@ -40,6 +40,8 @@ them.
 from __future__ import annotations
 
 import math
+from functools import reduce
+from operator import or_
 
 from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
@@ -51,13 +53,6 @@ from hdl.position import divmod_tables
 
 __all__ = ["Window", "WINDOW_LATENCY", "SELECT_LATENCY"]
 
-
-def _or(words):
-    """Bitwise OR of equally wide values."""
-    out = words[0]
-    for word in words[1:]:
-        out = out | word
-    return out
 
 def _mux(values, sel):
     """``values[sel]`` as a tree of 2:1 multiplexers, select bit 0 first (an odd one out
@@ -201,11 +196,11 @@ class Window(wiring.Component):
         groups = []
         for g in range(0, len(taps), fanin):
             reg = Signal(5, name=f"window_or_{g // fanin}")
-            m.d.sync += reg.eq(_or(taps[g:g + fanin]))
+            m.d.sync += reg.eq(reduce(or_, taps[g:g + fanin]))
             groups.append(reg)
         assert len(groups) <= fanin
         streams = Signal(5, name="window_streams")
-        m.d.sync += streams.eq(_or(groups))
+        m.d.sync += streams.eq(reduce(or_, groups))
         picked = dict(zip("hnesw", streams))
 
         # -- stage 5: the streams registered again, for the placer to put by the decision --
