@@ -23,7 +23,7 @@ from amaranth.hdl import Cat, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.bus_tree import BusStage, cluster_order, delayed, fan_out, tree_parents
+from hdl.bus_tree import BusStage, check_grid, cluster_order, delayed, fan_out, tree_parents
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
@@ -42,8 +42,7 @@ def read_groups(rows: int, cols: int) -> list[list[int]]:
     list of list of int
         Each group's clusters, raster indices ``i * cols + j``; every cluster in one group.
     """
-    if not all(isinstance(v, int) and v >= 1 for v in (rows, cols)):
-        raise ValueError(f"the cluster grid must be positive integers, not {rows!r} x {cols!r}")
+    check_grid(rows, cols)
     side = max(1, round((rows * cols) ** 0.25))
     return [[i * cols + j for i in range(r0, min(rows, r0 + side))
              for j in range(c0, min(cols, c0 + side))]

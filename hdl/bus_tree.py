@@ -32,7 +32,7 @@ from hdl.links import ControlBus
 from hdl.params import HarmonicConfig
 
 __all__ = ["REPLICA_ATTRS", "COUNTER_INPUTS", "delayed", "tree_fanout", "tree_levels", "tree_parents",
-           "cluster_order", "fan_out",
+           "check_grid", "cluster_order", "fan_out",
            "BusStage"]
 
 #: Attribute of the registers that must not be merged with their equal copies. XST honours
@@ -112,6 +112,13 @@ def tree_parents(leaves: int, stages: int) -> list[list[int]]:
     return [[q // g for q in range(count)] for count in tree_levels(leaves, stages)]
 
 
+def check_grid(rows: int, cols: int) -> None:
+    """Raise ``ValueError`` unless ``rows`` x ``cols`` is a grid of clusters (two positive
+    integers): the one check of :func:`cluster_order` and ``hdl.array.read_groups``."""
+    if not all(isinstance(v, int) and v >= 1 for v in (rows, cols)):
+        raise ValueError(f"the cluster grid must be positive integers, not {rows!r} x {cols!r}")
+
+
 def cluster_order(rows: int, cols: int) -> list[int]:
     """The clusters of a ``rows`` x ``cols`` grid along a Hilbert curve (over the smallest
     power-of-two square that holds the grid), as raster indices ``i * cols + j``.
@@ -122,8 +129,7 @@ def cluster_order(rows: int, cols: int) -> list[int]:
     clusters was a whole row of the chip, every copy of a level a net across it. Runs of 11
     there span 8.1 rows plus columns on average (9 at most) where raster runs span 13.5.
     """
-    if not all(isinstance(v, int) and v >= 1 for v in (rows, cols)):
-        raise ValueError(f"the cluster grid must be positive integers, not {rows!r} x {cols!r}")
+    check_grid(rows, cols)
     side = 1 << (max(rows, cols) - 1).bit_length()
 
     def distance(k):
