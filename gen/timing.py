@@ -292,8 +292,10 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
     dict
         ``family``, ``part``, ``device``, ``package``, ``top``, ``target_mhz``,
         ``synth_seconds``, ``runs`` (per seed: ``seed``, ``fmax_mhz`` = slowest clock,
-        ``clocks`` {name: MHz}, ``seconds``, ``critical_path`` of :func:`critical_path`),
-        ``fmax_min``, ``fmax_max``, ``fmax_median`` (MHz), ``router``, ``placer``, ``speed``,
+        ``clocks`` {name: MHz}, ``seconds``, ``critical_path`` of :func:`critical_path`; a
+        seed whose place and route failed has ``fmax_mhz`` ``None`` and its ``error``),
+        ``fmax_min``, ``fmax_max``, ``fmax_median`` (MHz, over the seeds that routed),
+        ``failed_seeds`` (the others), ``router``, ``placer``, ``speed``,
         ``density`` (the options, ``None`` where nextpnr's default), ``utilization``
         (nextpnr's cell counts of the first run), ``ram_output_registers`` (the counts of
         the packing, ``None`` when not done) and ``floorplan`` (``grid`` and the ``rams``
@@ -306,7 +308,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
     ToolNotFoundError
         Yosys or nextpnr is not installed.
     TimingError
-        A tool failed, or the design has no clock.
+        Synthesis failed, no seed placed and routed, or the design has no clock.
     """
     if family not in FAMILIES:
         raise ValueError(f"unknown family {family!r}: choose one of {', '.join(FAMILIES)}")
@@ -372,8 +374,14 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
                    *(["--speed", str(speed)] if speed is not None else []),
                    *(["--placer-heap-beta", f"{density:g}"] if density is not None else []),
                    "--timing-allow-fail", "--report", report.name]
-            seconds = _run(cmd, work, work / f"{top}_{family}_seed{seed}.log",
-                           f"nextpnr-{family} (seed {seed})", timeout, keep)
+            try:
+                seconds = _run(cmd, work, work / f"{top}_{family}_seed{seed}.log",
+                               f"nextpnr-{family} (seed {seed})", timeout, keep)
+            except TimingError as err:
+                # One seed that does not route (or runs out of time) is a result too: the
+                # other seeds of an hours-long run are still reported.
+                return {"seed": seed, "fmax_mhz": None, "error": str(err), "clocks": {},
+                        "seconds": None, "critical_path": None}, {}
             data = json.loads(report.read_text())
             clocks = {_clock_name(net): float(v["achieved"])
                       for net, v in data.get("fmax", {}).items()}
@@ -389,9 +397,12 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
             results = list(pool.map(pnr, seeds))
 
     runs = [run for run, _util in results]
-    fmax = [run["fmax_mhz"] for run in runs]
+    fmax = [run["fmax_mhz"] for run in runs if run["fmax_mhz"] is not None]
+    if not fmax:
+        raise TimingError(runs[0]["error"] if len(runs) == 1 else
+                          "no seed placed and routed: " + "; ".join(r["error"] for r in runs))
     utilization = {bel: {"used": v.get("used"), "available": v.get("available")}
-                   for bel, v in results[0][1].items() if v.get("used")}
+                   for bel, v in next(u for _r, u in results if u).items() if v.get("used")}
     return {
         "family": family,
         "part": fam["part"] if device == fam["device"] else device,
@@ -408,6 +419,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         "fmax_min": min(fmax),
         "fmax_max": max(fmax),
         "fmax_median": statistics.median(fmax),
+        "failed_seeds": [run["seed"] for run in runs if run["fmax_mhz"] is None],
         "utilization": utilization,
         "ram_output_registers": packed,
         "floorplan": floorplan,
@@ -426,6 +438,9 @@ def format_table(result: dict) -> str:
              f"{result['synth_seconds']:.1f} s",
              f"{'seed':>6}  {'fmax MHz':>9}  {'target':>6}  {'P&R s':>6}  clocks"]
     for run in result["runs"]:
+        if run["fmax_mhz"] is None:
+            lines.append(f"{run['seed']:>6}  {'-':>9}  {'FAIL':>6}  {'-':>6}  {run['error']}")
+            continue
         verdict = "PASS" if run["fmax_mhz"] >= target else "FAIL"
         clocks = ", ".join(f"{name} {mhz:.1f}" for name, mhz in run["clocks"].items())
         lines.append(f"{run['seed']:>6}  {run['fmax_mhz']:>9.1f}  {verdict:>6}  "
@@ -437,8 +452,11 @@ def format_table(result: dict) -> str:
                          f"{cp['end']}")
             if cp["sources"]:
                 lines.append("        through " + ", ".join(cp["sources"][:8]))
+    routed = len(result["runs"]) - len(result.get("failed_seeds", []))
     lines.append(f"range {result['fmax_min']:.1f} .. {result['fmax_max']:.1f} MHz, median "
-                 f"{result['fmax_median']:.1f} MHz over {len(result['runs'])} seed(s)")
+                 f"{result['fmax_median']:.1f} MHz over {routed} seed(s)"
+                 + (f"; seed(s) {', '.join(map(str, result['failed_seeds']))} not placed and "
+                    f"routed" if result.get("failed_seeds") else ""))
     if result["utilization"]:
         lines.append("cells: " + ", ".join(f"{bel} {v['used']}/{v['available']}"
                                            for bel, v in result["utilization"].items()))
@@ -509,12 +527,17 @@ def design_table(results: dict) -> str:
                 + (f", density {res['density']:g}" if res.get("density") else "")
                 + (", cluster RAMs floorplanned" if res.get("floorplan") else ""))
         for run in res["runs"]:
+            if run["fmax_mhz"] is None:
+                lines.append(f"| {name} | {what} | {run['seed']} | - | {run['error']} |")
+                continue
             cp = run.get("critical_path") or {}
             path = (f"{cp.get('start')} -> {cp.get('end')} ({cp.get('delay_ns')} ns, "
                     f"{cp.get('logic_levels')} levels)" if cp else "-")
             lines.append(f"| {name} | {what} | {run['seed']} | {run['fmax_mhz']:.1f} | {path} |")
-        lines.append(f"| {name} | worst seed | | **{res['fmax_min']:.1f}** | target "
-                     f"{res['target_mhz']:g} MHz |")
+        failed = res.get("failed_seeds")
+        worst = (f"not placed and routed (seed {', '.join(map(str, failed))})" if failed
+                 else f"**{res['fmax_min']:.1f}**")
+        lines.append(f"| {name} | worst seed | | {worst} | target {res['target_mhz']:g} MHz |")
     return "\n".join(lines) + "\n"
 
 

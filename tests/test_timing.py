@@ -195,3 +195,34 @@ def test_silent_tool_failure_names_the_native_tool(monkeypatch, tmp_path, counte
                                                  r"WebAssembly yosys .* set HARMONIC_YOSYS"):
         estimate_fmax(counter_v, "counter", seeds=[1])
     assert timing.silent_failure(["/usr/bin/yosys"], 3) == "exit status 3 and no ERROR line"
+
+
+@pytest.mark.skipif(tools_missing("ecp5") is not None, reason=str(tools_missing("ecp5")))
+def test_a_seed_that_fails_leaves_the_others(counter_v, monkeypatch):
+    run = timing._run
+
+    def seed_2_fails(cmd, cwd, log, what, *rest):
+        if "--seed" in cmd and cmd[cmd.index("--seed") + 1] == "2":
+            raise timing.TimingError(f"{what} failed: ERROR: Failed to route")
+        return run(cmd, cwd, log, what, *rest)
+
+    monkeypatch.setattr(timing, "_run", seed_2_fails)
+    result = estimate_fmax(counter_v, "counter", seeds=(1, 2, 3), jobs=1)
+    assert [r["seed"] for r in result["runs"]] == [1, 2, 3]
+    assert result["failed_seeds"] == [2] and result["runs"][1]["fmax_mhz"] is None
+    assert "Failed to route" in result["runs"][1]["error"]
+    routed = [r["fmax_mhz"] for r in result["runs"] if r["fmax_mhz"] is not None]
+    assert len(routed) == 2 and result["fmax_min"] == min(routed)
+    assert "seed(s) 2 not placed and routed" in timing.format_table(result)
+    table = timing.design_table({"small": {"config": {"array": (1, 1), "blocks": (1, 1),
+                                                      "pmax": 8}, **result}})
+    assert "| small | worst seed | | not placed and routed (seed 2) |" in table
+    # Every seed failing is an error, as one seed failing was before.
+    def every_seed_fails(cmd, cwd, log, what, *rest):
+        if "--seed" in cmd:
+            raise timing.TimingError(f"{what} failed: ERROR: Failed to route")
+        return run(cmd, cwd, log, what, *rest)
+
+    monkeypatch.setattr(timing, "_run", every_seed_fails)
+    with pytest.raises(timing.TimingError, match="no seed placed and routed"):
+        estimate_fmax(counter_v, "counter", seeds=(1, 2), jobs=1)
