@@ -297,9 +297,9 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ``fmax_min``, ``fmax_max``, ``fmax_median`` (MHz, over the seeds that routed),
         ``failed_seeds`` (the others), ``router``, ``placer``, ``speed``,
         ``density`` (the options, ``None`` where nextpnr's default), ``utilization``
-        (nextpnr's cell counts of the first run), ``ram_output_registers`` (the counts of
-        the packing, ``None`` when not done) and ``floorplan`` (``grid`` and the ``rams``
-        given a site, ``None`` when not asked).
+        (nextpnr's cell counts of the first seed that routed), ``ram_output_registers`` (the
+        counts of the packing, ``None`` when not done) and ``floorplan`` (``grid`` and the
+        ``rams`` given a site, ``None`` when not asked).
 
     Raises
     ------
