@@ -75,13 +75,16 @@ class Decision(wiring.Component):
     -------
     arm : In(1)
         High in the cycle before the one that carries bit 0 of the streams (the *start*);
-        ``precision`` and ``start_fresh`` are sampled in the start's cycle. A start while a
+        ``precision`` is sampled in this cycle, ``start_fresh`` in the start's. A start while a
         stream is running restarts the module. The module registers ``arm`` into a copy of
         the start for the bit counter and one for each neighbour's stage (``start`` selects
         in every serial stage: one register driving all was a critical path, 8.4 ns with
         7.4 ns of routing at 12x18).
     precision : In(config.precision_width)
-        Bits ``p`` per stream, ``1 .. pmax`` (0 behaves as 1).
+        Bits ``p`` per stream, ``1 .. pmax`` (0 behaves as 1), sampled with ``arm``: the
+        start's count works on registers (``p <= 1``, ``p == 2``, ``p - 2``), not on the
+        port (the control's precision register -> one net across the chip -> ``p <= 1`` ->
+        ``busy`` was the critical path of the 24x36 array, 9.8 ns with a 4.6 ns net).
     h, e, n, w, s : In(1)
         Bit ``k`` of the node's own value and of its east, north, west and south neighbours
         in cycle ``start + k`` (the start is the cycle after ``arm``), LSB first.
@@ -170,13 +173,18 @@ class Decision(wiring.Component):
             m.d.comb += [active[key].eq(start[key] | busy[key]),
                          filling[key].eq(Mux(start[key], 1, fill_reg)),
                          at[key].eq(Mux(start[key], 1, at_reg))]
-        m.d.comb += last.eq(active["count"] & Mux(go, self.precision <= 1, next_is_last))
+        # What the start's cycle needs of the precision, registered with `arm`.
+        p_single, p_double, p_rem = Signal(), Signal(), Signal(pw)
+        with m.If(self.arm):
+            m.d.sync += [p_single.eq(self.precision <= 1), p_double.eq(self.precision == 2),
+                         p_rem.eq(self.precision - 2)]
+        m.d.comb += last.eq(active["count"] & Mux(go, p_single, next_is_last))
         # `rem - 1` and `rem == 1` by the start's two cases, so that no subtraction of the
         # precision lies in front of another (a critical path at 6.8 ns).
         with m.If(active["count"]):
             m.d.sync += [copy.eq(~last) for copy in busy.values()]
-            m.d.sync += [rem_reg.eq(Mux(go, self.precision - 2, rem_reg - 1)),
-                         next_is_last.eq(Mux(go, self.precision == 2, rem_reg == 1)),
+            m.d.sync += [rem_reg.eq(Mux(go, p_rem, rem_reg - 1)),
+                         next_is_last.eq(Mux(go, p_double, rem_reg == 1)),
                          fill_reg.eq(filling["count"] & ~at["count"][bits - 1]),
                          at_reg.eq(at["count"] << 1)]
 

@@ -268,6 +268,13 @@ class HarmonicTop(wiring.Component):
         arm = delayed(m, goes_on, WINDOW_LATENCY - 5, name="decision_arm")
         decision_start = Signal()
         m.d.sync += decision_start.eq(arm)
+        # The decision samples the precision with `arm`, through a register of the top's: the
+        # control's `p` reaches it as one net that may cross the chip. `p` changes only
+        # between sweeps (levels, restarts), at least BLOCK_ENTER_CYCLES + 2 cycles before
+        # a pass starts and p + 5 cycles after the last pass of the sweep starts, whose arm
+        # is BUS_TREE_STAGES + 4 cycles after its start: two cycles earlier sample the same
+        # value (tests/test_top.py, test_system.py: bit-exact at every precision).
+        precision = delayed(m, ctl.precision, 1, name="decision_precision")
         # A pass cut after a visit's last iteration (its speculative start, hdl/control.py)
         # gives no decision: its cut, delayed like its start, marks the decision in flight,
         # and only unmarked ones are kept for the host.
@@ -309,7 +316,7 @@ class HarmonicTop(wiring.Component):
             decision.start_fresh.eq(clean[-1]),
             decision.moved.eq(moved),
             host.dir_fresh.eq(dir_fresh),
-            decision.precision.eq(ctl.precision),
+            decision.precision.eq(precision),
             decision.h.eq(window.h), decision.e.eq(window.e), decision.n.eq(window.n),
             decision.w.eq(window.w), decision.s.eq(window.s),
             host.dir_valid.eq(dir_valid),

@@ -124,7 +124,7 @@ def rtl_run(cases, *, config=CONFIG, bits=DECISION_BITS, gaps=None, abort=()):
 
     # The inputs of every cycle: (start, precision, h, e, n, w, s); the module is armed a
     # cycle before each start. The first cycle is idle, so that the first start is armed.
-    idle = (0, (1 << config.precision_width) - 1, 0, 0, 0, 0, 0)  # precision: at start only
+    idle = (0, (1 << config.precision_width) - 1, 0, 0, 0, 0, 0)  # precision: with arm only
     inputs = [idle]
     for i, ((p, v, *neigh), gap) in enumerate(zip(cases, gaps)):
         if i not in abort:
@@ -138,8 +138,10 @@ def rtl_run(cases, *, config=CONFIG, bits=DECISION_BITS, gaps=None, abort=()):
 
     async def testbench(ctx):
         for cycle, (_, p, *stream) in enumerate(inputs):
-            ctx.set(dut.arm, cycle + 1 < len(inputs) and inputs[cycle + 1][0])
-            ctx.set(dut.precision, p)
+            arm = cycle + 1 < len(inputs) and inputs[cycle + 1][0]
+            ctx.set(dut.arm, arm)
+            # The start's precision in the arm's cycle, the idle one in every other.
+            ctx.set(dut.precision, inputs[cycle + 1][1] if arm else idle[1])
             for port, bit in zip((dut.h, dut.e, dut.n, dut.w, dut.s), stream):
                 ctx.set(port, bit)
             if ctx.get(dut.done):
