@@ -35,6 +35,7 @@ __all__ = [
     "BUS_TREE_FANOUT",
     "EVENT_CYCLE_DELAY",
     "POSITION_LATENCY",
+    "SELECT_LATENCY",
     "arithmetic_schedule",
 ]
 
@@ -91,12 +92,15 @@ ARRAY_READ_STAGES = 1
 #: met timing at 12 clusters; at 48 the one level was a chip-wide net (14-16 ns of routing
 #: on the ECP5), so 48 clusters get two levels of 7, the paper's 264 two levels of 17.
 BUS_TREE_FANOUT = 16
+#: Register stages between the robot's ``x``, ``y`` and the selects of the decision window's
+#: stage 1 (``hdl/window.py``): the decoded selects, a row of clusters' copy, a cluster's copy.
+SELECT_LATENCY = 3
 #: A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's selects and
 #: the top's robot-block compare in cycle c + POSITION_LATENCY (``hdl/top.py``: the host's
-#: register, the register after the position module, then the window's two select registers,
-#: ``hdl.window.SELECT_LATENCY``, and the compare's two): a pass whose first bit the nodes
-#: send in cycle D uses it if c + POSITION_LATENCY <= D.
-POSITION_LATENCY = 4
+#: register, the register after the position module, then the window's three select
+#: registers, ``hdl.window.SELECT_LATENCY``, and the compare's three): a pass whose first bit
+#: the nodes send in cycle D uses it if c + POSITION_LATENCY <= D.
+POSITION_LATENCY = 2 + SELECT_LATENCY
 
 
 def arithmetic_schedule(pmax: int, levels: int = DEFAULT_LEVELS,

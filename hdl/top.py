@@ -36,9 +36,9 @@ from hdl.bus_tree import BusStage, delayed
 from hdl.control import Control
 from hdl.decision import Decision
 from hdl.host import HostBus, HostInterface
-from hdl.params import POSITION_LATENCY, HarmonicConfig
+from hdl.params import POSITION_LATENCY, SELECT_LATENCY, HarmonicConfig
 from hdl.position import Position, divmod_tables
-from hdl.window import SELECT_LATENCY, WINDOW_LATENCY, Window
+from hdl.window import WINDOW_LATENCY, Window
 
 __all__ = ["HarmonicTop", "WINDOW_LATENCY"]
 
@@ -269,11 +269,12 @@ class HarmonicTop(wiring.Component):
         decision_start = Signal()
         m.d.sync += decision_start.eq(arm)
         # The decision samples the precision with `arm`, through a register of the top's: the
-        # control's `p` reaches it as one net that may cross the chip. `p` changes only
-        # between sweeps (levels, restarts), at least BLOCK_ENTER_CYCLES + 2 cycles before
-        # a pass starts and p + 5 cycles after the last pass of the sweep starts, whose arm
-        # is BUS_TREE_STAGES + 4 cycles after its start: two cycles earlier sample the same
-        # value (tests/test_top.py, test_system.py: bit-exact at every precision).
+        # control's `p` reaches it as one net that may cross the chip. The sample is `p` of
+        # cycle BUS_TREE_STAGES + 4 of the pass (pass_start is registered, then the tree,
+        # `start`'s three and `goes_on`), and `p` changes only between sweeps: more than
+        # p + 4 cycles after the sweep's last pass starts (its p + 2 cycles, the decision
+        # cycle, SWEEP_END, SWEEP_NEXT), BLOCK_ENTER_CYCLES + 2 or more before the next pass
+        # starts. So the sample is the pass's precision, as it was at the start's cycle.
         precision = delayed(m, ctl.precision, 1, name="decision_precision")
         # A pass cut after a visit's last iteration (its speculative start, hdl/control.py)
         # gives no decision: its cut, delayed like its start, marks the decision in flight,

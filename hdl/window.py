@@ -28,11 +28,13 @@ Both stages' multiplexers are trees of 2:1 multiplexers (:func:`_mux`): Yosys ma
 band out of those, each a multiplexer across the whole array: at 30x72 every node's bit crossed
 the chip to its row's multiplexer, the most overused kind of net in router2's heatmap.)
 
-The selects (band indices and offsets) are registered from ``x`` and ``y``, then once more,
-as a copy per row of clusters, next to the taps they select (one register driving every
-cluster's tap would be a chip-wide net; one driving every padded row was 12.2 ns of routing
-at 24x36): stage 1 uses them :data:`SELECT_LATENCY` cycles after ``x`` and ``y``, stage 2 a
-copy of the row offset and the band match a cycle later. They are static while the robot
+The selects (band indices and offsets) are registered from ``x`` and ``y``, then once more
+as a copy per row of clusters, then once more as a copy per cluster, by the tap it selects
+(one register driving every cluster's tap would be a chip-wide net; one driving every padded
+row was 12.2 ns of routing at 24x36; a row's copy driving its taps, a row of clusters across
+the chip, 10.7 ns with an 8.1 ns net to the farthest): stage 1 uses them
+:data:`hdl.params.SELECT_LATENCY` cycles after ``x`` and ``y``, stage 2 a copy of the row
+offset and the band match a cycle later. They are static while the robot
 stays on its node. The streams come out :data:`WINDOW_LATENCY` cycles after the nodes send
 them.
 """
@@ -48,10 +50,10 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.bus_tree import REPLICA_ATTRS, cluster_order
-from hdl.params import HarmonicConfig
+from hdl.params import SELECT_LATENCY, HarmonicConfig
 from hdl.position import divmod_tables
 
-__all__ = ["Window", "WINDOW_LATENCY", "SELECT_LATENCY"]
+__all__ = ["Window", "WINDOW_LATENCY"]
 
 
 def _mux(values, sel):
@@ -71,9 +73,6 @@ def _mux(values, sel):
 
 #: Register stages between the nodes' bits and the window's outputs.
 WINDOW_LATENCY = 5
-#: Register stages between ``x``, ``y`` and the selects of stage 1 (a position's part of
-#: ``hdl.params.POSITION_LATENCY``).
-SELECT_LATENCY = 2
 
 
 class Window(wiring.Component):
@@ -154,8 +153,17 @@ class Window(wiring.Component):
         # -- stages 1 and 2: a tap per cluster, on its own nodes and the ones around it -----
         taps = []
         for i in range(gr):
-            bx, by, ox, oy = row_selects[i]
+            row_bx, row_by, row_ox, row_oy = row_selects[i]
             for j in range(gc):
+                # The selects once more, the cluster's own copy (marked, as above): the row's
+                # copy drives a register a cluster, not every multiplexer of the row's taps.
+                ox = Signal.like(row_ox, name=f"window_off_x_{i}_{j}",
+                                 attrs=dict(REPLICA_ATTRS))
+                oy = Signal.like(row_oy, name=f"window_off_y_{i}_{j}",
+                                 attrs=dict(REPLICA_ATTRS))
+                match = Signal(name=f"window_match_{i}_{j}")
+                m.d.sync += [ox.eq(row_ox), oy.eq(row_oy),
+                             match.eq((row_by == i) & (row_bx == j))]
                 # The cluster's patch: padded rows i*cr .. +cr+1, columns j*cc .. +cc+1.
                 patch = [padded[i * cr + r][j * cc: j * cc + cc + 2] for r in range(cr + 2)]
 
@@ -168,13 +176,13 @@ class Window(wiring.Component):
                 west = Signal(cr, name=f"window_west_{i}_{j}")
                 east = Signal(cr, name=f"window_east_{i}_{j}")
                 here = Signal(name=f"window_here_{i}_{j}")
-                # The row offset once more, the tap's own (a marked copy, as above).
-                oy1 = Signal.like(oy, name=f"window_off_y_{i}_{j}", attrs=dict(REPLICA_ATTRS))
+                # The row offset a cycle later, for stage 2.
+                oy1 = Signal.like(oy, name=f"window_off_y1_{i}_{j}")
                 m.d.sync += [
                     mid.eq(Cat(column(r, 0) for r in range(cr + 2))),
                     west.eq(Cat(column(r, -1) for r in range(1, cr + 1))),
                     east.eq(Cat(column(r, 1) for r in range(1, cr + 1))),
-                    here.eq((by == i) & (bx == j)),
+                    here.eq(match),
                     oy1.eq(oy),
                 ]
 

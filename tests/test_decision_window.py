@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.params import HarmonicConfig
+from hdl.params import SELECT_LATENCY, HarmonicConfig
 from hdl.window import WINDOW_LATENCY, Window
 
 CONFIGS = [
@@ -28,8 +28,8 @@ def golden(padded, y, x):
 
 def rtl_run(config, frames, positions):
     """Present ``frames[t]`` (padded bit matrices) at cycle t; read the outputs WINDOW_LATENCY
-    cycles later. The selects are set two cycles before the first frame (they are registered
-    once before stage 1 uses them)."""
+    cycles later. The selects are set SELECT_LATENCY cycles before the first frame (the
+    registers between ``x``, ``y`` and stage 1)."""
     dut = Window(config)
     R, C = config.array
     got = []
@@ -38,7 +38,7 @@ def rtl_run(config, frames, positions):
         for (y, x), frames_here in zip(positions, frames):
             ctx.set(dut.x, x)
             ctx.set(dut.y, y)
-            await ctx.tick().repeat(2)
+            await ctx.tick().repeat(SELECT_LATENCY)
             outs = []
             for t in range(len(frames_here) + WINDOW_LATENCY):
                 if t < len(frames_here):
