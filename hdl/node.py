@@ -48,7 +48,38 @@ from hdl.links import NodeControl, NodeRamLink, SerialLink
 from hdl.params import HarmonicConfig
 from hdl.serial import SerialAllEqual, serial_add4_parts
 
-__all__ = ["Node"]
+__all__ = ["Node", "ChangedFlag"]
+
+
+class ChangedFlag(wiring.Component):
+    """Stable's flag: "a written bit differed" since the iteration's first bit.
+
+    A module of its own so that synthesis keeps ``differs`` one LUT of the node and the next
+    state another (merged, ABC spread the node's Stable logic over 15 LUT4 and 3 MUXF on the
+    Virtex-4 instead of 12 LUT4).
+
+    Members
+    -------
+    differs : In(1)
+        A bit is written this cycle and differs from the stored one.
+    first : In(1)
+        The iteration's first cycle: the flag restarts (wins over ``differs``).
+    changed : Out(1)
+        Registered: ``differs`` was high since the last ``first``.
+    """
+
+    differs: In(1)
+    first: In(1)
+    changed: Out(1)
+
+    def elaborate(self, platform):
+        m = Module()
+        # No global reset (`first` restarts it), no enable: the next state is a LUT on the
+        # flip-flop's D input (see the node's Stable).
+        changed = Signal(reset_less=True)
+        m.d.sync += changed.eq(~self.first & (changed | self.differs))
+        m.d.comb += self.changed.eq(changed)
+        return m
 
 
 class Node(wiring.Component):
@@ -131,19 +162,17 @@ class Node(wiring.Component):
         h_d2 = Signal()
         m.d.sync += [h_d1.eq(h), h_d2.eq(h_d1)]
         # A constant node writes Sat, which its stored bit already is: only a free node's
-        # sum is compared. Reset by `first` only (no global reset): the flip-flop's
-        # synchronous reset takes `first` and its enable `differs`, so no LUT computes
-        # the next state. (An enable of its own, which on the ECP5 no other flip-flop of a
-        # slice shares: at 30x72 the placer put it 12 tiles (median) from its cluster. As a
-        # LUT's next state it cost 3 LUT4 a node on the ECP5 and 2 on the Virtex-4.)
-        differs = Signal(attrs={"keep": 1})
-        changed = Signal(reset_less=True)
-        m.d.comb += differs.eq(ctrl.write & ~const & (s ^ h_d2))
-        with m.If(ctrl.first):
-            m.d.sync += changed.eq(0)
-        with m.Elif(differs):
-            m.d.sync += changed.eq(1)
-        m.d.comb += self.changed.eq(changed)
+        # sum is compared. Cleared by `first` only (no global reset). The next state is a
+        # LUT's output, not an enable: the ECP5 packs a flip-flop with the LUT on its D
+        # input, so the flag stays by its node. (With `differs` as its enable and `first` as
+        # its reset it needed no LUT, but no other flip-flop of a slice shares that enable:
+        # at 30x72 the placer put it 12 tiles (median) from its cluster, and at 24x36 the
+        # neighbour's bit -> the adder -> `differs` -> a flag 17 tiles off was the critical
+        # path, 9.58 ns with 8.35 ns of routing.)
+        m.submodules.stable = stable = ChangedFlag()
+        m.d.comb += [stable.differs.eq(ctrl.write & ~const & (s ^ h_d2)),
+                     stable.first.eq(ctrl.first),
+                     self.changed.eq(stable.changed)]
 
         # -- Maximum: "all four neighbours equal the node" during the update pass ----------
         m.submodules.maximum = eq = SerialAllEqual()
