@@ -86,6 +86,7 @@ class HostBus(wiring.Signature):
     wdata : Out(32)
     we, re : Out(1)
     rdata : In(32)
+        The answer to a read, in the cycle of ``rvalid`` (any value in other cycles).
     rvalid : In(1)
     """
 
@@ -319,11 +320,13 @@ class HostInterface(wiring.Component):
                       Signal(name=f"ram_q{i}"))
             m.d.sync += [a.eq(b) for a, b in zip(staged, (value_q, re_q, ram_q))]
             value_q, re_q, ram_q = staged
+        # `rdata` holds what it holds between answers (only the cycle of `rvalid` counts):
+        # zeroing it unless `rvalid` was a reset of its 32 flip-flops from a LUT of `re_q` and
+        # `ram_q`, which the placer put apart from both (24x36: 8.63 ns, two nets of 4.3 and
+        # 2.7 ns, the critical path at 115.9 MHz).
         m.d.sync += [
             bus.rvalid.eq(re_q),
-            bus.rdata.eq(0),
+            bus.rdata.eq(Mux(ram_q, ram.rdata, value_q)),
         ]
-        with m.If(re_q):
-            m.d.sync += bus.rdata.eq(Mux(ram_q, ram.rdata, value_q))
         return m
 
