@@ -35,8 +35,8 @@ one flip-flop replaces the four LSB-first comparators. ``tests/test_stuck.py`` c
 against the golden definition at every converged sweep on many maps. (Away from convergence
 the flag is not the paper's stuck test and nothing reads it there.)
 
-Area (Yosys ``synth_xilinx -family xc4v``, inside a cluster; ``make synth``): 11 LUT4 and
-10 flip-flops, each LUT's function written out below so that ABC keeps that mapping.
+Area (Yosys ``synth_xilinx -family xc4v``, inside a cluster; ``make synth``): 12 LUT4 and
+10 flip-flops.
 """
 
 
