@@ -98,7 +98,7 @@ SELECT_LATENCY = 3
 #: A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's selects and
 #: the top's robot-block compare in cycle c + POSITION_LATENCY (``hdl/top.py``: the host's
 #: register, the register after the position module, then the window's three select
-#: registers, ``hdl.window.SELECT_LATENCY``, and the compare's three): a pass whose first bit
+#: registers, :data:`SELECT_LATENCY`, and the compare's three): a pass whose first bit
 #: the nodes send in cycle D uses it if c + POSITION_LATENCY <= D.
 POSITION_LATENCY = 2 + SELECT_LATENCY
 
