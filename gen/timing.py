@@ -402,7 +402,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         raise TimingError(runs[0]["error"] if len(runs) == 1 else
                           "no seed placed and routed: " + "; ".join(r["error"] for r in runs))
     utilization = {bel: {"used": v.get("used"), "available": v.get("available")}
-                   for bel, v in next(u for _r, u in results if u).items() if v.get("used")}
+                   for bel, v in next((u for _r, u in results if u), {}).items() if v.get("used")}
     return {
         "family": family,
         "part": fam["part"] if device == fam["device"] else device,
