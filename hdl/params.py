@@ -90,7 +90,8 @@ ARRAY_READ_STAGES = 1
 #: port to the clusters (``hdl/bus_tree.py``) feeds at most: the tree has the fewest levels
 #: (``HarmonicConfig.BUS_TREE_STAGES``) that keep every level's fan-out within it. One level
 #: met timing at 12 clusters; at 48 the one level was a chip-wide net (14-16 ns of routing
-#: on the ECP5), so 48 clusters get two levels of 7, the paper's 264 two levels of 17.
+#: on the ECP5), so 48 clusters get two levels (7, then 48 copies), the paper's 264 three
+#: (6, 38, then 264 copies).
 BUS_TREE_FANOUT = 16
 #: Register stages between the robot's ``x``, ``y`` and the selects of the decision window's
 #: stage 1 (``hdl/window.py``): the decoded selects, a row of clusters' copy, a cluster's copy.
