@@ -92,22 +92,27 @@ synth-top: $(STAMP)
 # DESIGN_SIZES), seeds one after the other; the tables go to build/timing/timing.{json,md}.
 TIMING_SIZES ?= small,large
 TIMING_SEEDS ?= 1,2,3
-TIMING_ROUTER ?= router1
+# The router, placer and floorplan: empty, each size's of gen/timing.py's DESIGN_FLOWS (small:
+# static placer and router1; medium and large: HeAP, router2 and the floorplan below).
+# nextpnr's router: router1 or router2.
+TIMING_ROUTER ?=
 # ECP5 speed grade (6, nextpnr's default and the slowest; 8 the fastest, like the UCF's -12)
 TIMING_SPEED ?=
 # The HeAP placer's largest density, with TIMING_PLACER=heap (nextpnr --placer-heap-beta;
 # empty: nextpnr's 0.9)
 TIMING_DENSITY ?=
-# nextpnr's placer (gen/timing.py, PLACERS): static (the default here), heap (nextpnr's own
-# default, the one TIMING_DENSITY applies to) or sa.
-TIMING_PLACER ?= static
-# yes: the cluster RAMs at DP16KD sites in the array's order (gen/floorplan.py), not placed
+# nextpnr's placer (gen/timing.py, PLACERS): static, heap (nextpnr's own default, the one
+# TIMING_DENSITY applies to) or sa.
+TIMING_PLACER ?=
+# yes: the cluster RAMs at DP16KD sites in the array's order (gen/floorplan.py); no: placed
 # freely by nextpnr
-TIMING_FLOORPLAN ?= no
+TIMING_FLOORPLAN ?=
 timing: $(STAMP)
 	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) \
-		--router $(TIMING_ROUTER) --placer $(TIMING_PLACER) \
+		$(if $(TIMING_ROUTER),--router $(TIMING_ROUTER)) \
+		$(if $(TIMING_PLACER),--placer $(TIMING_PLACER)) \
 		$(if $(filter yes,$(TIMING_FLOORPLAN)),--floorplan) \
+		$(if $(filter no,$(TIMING_FLOORPLAN)),--no-floorplan) \
 		$(if $(TIMING_SPEED),--speed $(TIMING_SPEED)) \
 		$(if $(TIMING_DENSITY),--density $(TIMING_DENSITY)) --out build/timing
 

@@ -21,8 +21,9 @@ Command lines::
     python -m gen.timing --design small,large [--seeds 1,2,3] --out DIR    (``make timing``)
 
 The second generates the whole design (``hdl.emit.design_verilog``) for each named size of
-:data:`DESIGN_SIZES` and places and routes it once per seed, one seed after the other (the
-machines are shared), writing ``DIR/timing.json`` and ``DIR/timing.md``.
+:data:`DESIGN_SIZES` and places and routes it once per seed with that size's placer, router
+and floorplan (:data:`DESIGN_FLOWS`), one seed after the other (the machines are shared),
+writing ``DIR/timing.json`` and ``DIR/timing.md``.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
-__all__ = ["FAMILIES", "DESIGN_SIZES", "ROUTERS", "PLACERS", "ToolNotFoundError", "TimingError",
+__all__ = ["FAMILIES", "DESIGN_SIZES", "DESIGN_FLOWS", "ROUTERS", "PLACERS", "ToolNotFoundError", "TimingError",
            "find_tool", "silent_failure", "critical_path", "estimate_fmax", "design_timing",
            "design_table", "format_table", "main"]
 
@@ -72,6 +73,20 @@ DESIGN_SIZES = {
     "small": HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=64),
     "medium": HarmonicConfig(array=(24, 36), blocks=(2, 2), pmax=64),
     "large": HarmonicConfig(array=(30, 72), blocks=(2, 2), pmax=64),
+}
+
+#: The place-and-route flow of each size of :data:`DESIGN_SIZES`: the placer, router and
+#: floorplan (:mod:`gen.floorplan`) it was measured to route best with; ``--placer``,
+#: ``--router`` and ``--floorplan`` / ``--no-floorplan`` override them. The small size routes
+#: on the static placer with router1 (HeAP packs it too densely for router1). The larger ones
+#: take HeAP with the cluster RAMs at their sites: anchored, HeAP placed the large size in
+#: about 150 s (12 to 23 s an iteration), where unanchored it took 8 to 9 minutes an
+#: iteration and did not converge in 105 minutes, and the static placer's placements did not
+#: route (December 2026, ``docs/architecture.md``).
+DESIGN_FLOWS = {
+    "small": {"placer": "static", "router": "router1", "floorplan": False},
+    "medium": {"placer": "heap", "router": "router2", "floorplan": True},
+    "large": {"placer": "heap", "router": "router2", "floorplan": True},
 }
 
 
@@ -475,14 +490,15 @@ def format_table(result: dict) -> str:
 
 def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MHZ,
                   timeout: float | None = None, progress=None,
-                  router: str = ROUTERS[0], ram_output_registers: bool = True,
+                  router: str | None = None, ram_output_registers: bool = True,
                   speed: int | None = None, density: float | None = None,
-                  placer: str | None = None, floorplan: bool = False) -> dict:
+                  placer: str | None = None, floorplan: bool | None = None) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
     Seeds run one after the other (``jobs=1``): a whole-design run takes minutes and the
-    machines are shared. Netlists, reports and logs stay in ``out_dir/<size>/``. With
-    ``floorplan`` the cluster RAMs get sites in the array's order (:mod:`gen.floorplan`).
+    machines are shared. Netlists, reports and logs stay in ``out_dir/<size>/``. ``router``,
+    ``placer`` and ``floorplan`` (the cluster RAMs at sites in the array's order,
+    :mod:`gen.floorplan`) are each size's of :data:`DESIGN_FLOWS` where ``None``.
 
     Returns
     -------
@@ -497,6 +513,7 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
     results = {}
     for name in sizes:
         config = DESIGN_SIZES[name]
+        flow = DESIGN_FLOWS[name]
         work = out / name
         work.mkdir(parents=True, exist_ok=True)
         src = work / "top.v"
@@ -504,10 +521,12 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
         if progress is not None:
             progress(f"{name}: {config.describe()}: synthesis and {len(seeds)} seed(s)")
         result = estimate_fmax(src, "top", family="ecp5", seeds=seeds, freq_mhz=freq_mhz,
-                               work_dir=work, jobs=1, timeout=timeout, router=router,
+                               work_dir=work, jobs=1, timeout=timeout,
+                               router=router or flow["router"],
                                ram_output_registers=ram_output_registers, speed=speed,
-                               density=density, placer=placer,
-                               cluster_grid=config.cluster_grid if floorplan else None)
+                               density=density, placer=placer or flow["placer"],
+                               cluster_grid=(config.cluster_grid if (flow["floorplan"]
+                                             if floorplan is None else floorplan) else None))
         results[name] = {"config": config.as_dict(), **result}
         if progress is not None:
             progress(format_table(result))
@@ -572,10 +591,12 @@ def main(argv=None) -> int:
     parser.add_argument("--family", choices=sorted(FAMILIES), default="ecp5")
     parser.add_argument("--seeds", default="1,2,3", help="comma-separated nextpnr seeds")
     parser.add_argument("--freq", type=float, default=CLOCK_MHZ, help="target clock in MHz")
-    parser.add_argument("--router", choices=ROUTERS, default=ROUTERS[0],
-                        help="nextpnr router (default %(default)s)")
+    parser.add_argument("--router", choices=ROUTERS,
+                        help=f"nextpnr router (default {ROUTERS[0]}; with --design each "
+                             f"size's, DESIGN_FLOWS)")
     parser.add_argument("--placer", choices=PLACERS,
-                        help="nextpnr placer (default: static on ECP5, heap on iCE40)")
+                        help="nextpnr placer (default: static on ECP5, heap on iCE40; with "
+                             "--design each size's, DESIGN_FLOWS)")
     parser.add_argument("--device", help="nextpnr device option, e.g. 85k, 25k, hx8k, up5k")
     parser.add_argument("--package", help="package, e.g. CABGA756, ct256")
     parser.add_argument("--speed", type=int, choices=(6, 7, 8),
@@ -587,9 +608,10 @@ def main(argv=None) -> int:
     parser.add_argument("--no-ram-output-registers", action="store_true",
                         help="ECP5: time the block RAMs as Yosys maps them (REGMODE NOREG), "
                              "without packing the registers behind them into the RAMs")
-    parser.add_argument("--floorplan", action="store_true",
+    parser.add_argument("--floorplan", action=argparse.BooleanOptionalAction,
                         help="with --design: the cluster RAMs at DP16KD sites in the array's "
-                             "order (gen/floorplan.py), not placed freely")
+                             "order (gen/floorplan.py), or (--no-floorplan) placed freely; "
+                             "default each size's, DESIGN_FLOWS")
     parser.add_argument("--json", help="also write the result as JSON to this file")
     args = parser.parse_args(argv)
     try:
@@ -606,7 +628,7 @@ def main(argv=None) -> int:
             raise ValueError("give Verilog file(s) and --top, or --design SIZES --out DIR")
         result = estimate_fmax(args.verilog, args.top, family=args.family, seeds=seeds,
                                freq_mhz=args.freq, device=args.device, package=args.package,
-                               work_dir=args.work_dir, router=args.router,
+                               work_dir=args.work_dir, router=args.router or ROUTERS[0],
                                ram_output_registers=not args.no_ram_output_registers,
                                speed=args.speed, density=args.density, placer=args.placer)
     except (ValueError, ToolNotFoundError, TimingError, OSError) as exc:

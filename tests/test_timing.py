@@ -157,6 +157,45 @@ def test_design_sizes_fit_the_85f_rams():
         timing.design_timing(["huge"], "unused")
 
 
+def test_design_flows_name_a_placer_router_and_floorplan_per_size():
+    assert set(timing.DESIGN_FLOWS) == set(timing.DESIGN_SIZES)
+    for name, flow in timing.DESIGN_FLOWS.items():
+        assert flow["placer"] in timing.PLACERS and flow["router"] in timing.ROUTERS, name
+        assert isinstance(flow["floorplan"], bool), name
+
+
+def test_design_timing_takes_each_sizes_flow_unless_told(monkeypatch, tmp_path):
+    # What reaches estimate_fmax: the size's placer, router and cluster grid (the floorplan),
+    # or what the caller gave instead.
+    calls = []
+    monkeypatch.setattr(timing, "design_verilog", lambda config: "module top; endmodule\n")
+    monkeypatch.setattr(timing, "estimate_fmax", lambda src, top, **kw: calls.append(kw) or {})
+    timing.design_timing(["small", "large"], tmp_path, seeds=(1,))
+    small, large = calls
+    assert (small["placer"], small["router"], small["cluster_grid"]) == (
+        "static", "router1", None)
+    assert (large["placer"], large["router"], large["cluster_grid"]) == (
+        "heap", "router2", timing.DESIGN_SIZES["large"].cluster_grid)
+    calls.clear()
+    timing.design_timing(["large"], tmp_path, seeds=(1,), router="router1", placer="static",
+                         floorplan=False)
+    assert (calls[0]["placer"], calls[0]["router"], calls[0]["cluster_grid"]) == (
+        "static", "router1", None)
+
+
+def test_design_command_leaves_the_flow_to_the_size_unless_told(monkeypatch, tmp_path):
+    told = []
+    monkeypatch.setattr(timing, "design_timing", lambda sizes, out, **kw: told.append(kw) or {})
+    assert timing.main(["--design", "large", "--out", str(tmp_path)]) == 0
+    assert (told[0]["router"], told[0]["placer"], told[0]["floorplan"]) == (None, None, None)
+    assert timing.main(["--design", "large", "--out", str(tmp_path), "--no-floorplan",
+                        "--router", "router1", "--placer", "static"]) == 0
+    assert (told[1]["router"], told[1]["placer"], told[1]["floorplan"]) == (
+        "router1", "static", False)
+    assert timing.main(["--design", "small", "--out", str(tmp_path), "--floorplan"]) == 0
+    assert told[2]["floorplan"] is True
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(tools_missing("ecp5") is not None, reason=str(tools_missing("ecp5")))
 def test_whole_design_small_one_seed(tmp_path):
