@@ -8,9 +8,12 @@ each other in the array landed up to 50 tiles apart, and no router finished the 
 anchors: each cluster's one DP16KD gets a site (nextpnr's ``BEL`` attribute on the cell, a
 user placement the placer keeps) so that the RAMs lie in the array's row and column order,
 and the placer pulls every cluster's nodes to its RAM. The other cells, the border RAMs
-included, are placed as before. (Measured: the grid then stays a grid, but the large size was
-still too congested to route, and the 12x18 design gained nothing, so ``gen.timing`` uses it
-only when asked, ``--floorplan``.)
+included, are placed as before. Measured: with the static placer the grid stays a grid, but
+the large size was still too congested to route, and the 12x18 design gained nothing; with
+nextpnr's HeAP placer the anchors spread the cells from the first iteration, and the large
+size placed in about 150 s and routed on every seed (where HeAP alone took 8 to 9 minutes an
+iteration and did not converge). So ``gen.timing`` floorplans the medium and large sizes
+(``DESIGN_FLOWS``), and any size when asked, ``--floorplan``.
 
 The 85F's 208 DP16KD sites lie in four rows of 52 (what nextpnr 0.11.1 placed a design of 208
 DP16KD on): :data:`EBR_SITES`. The array gets a region of :data:`CLUSTER_TILES` tiles a side

@@ -66,9 +66,9 @@ FAMILIES = {
 #: benches run; ``large`` is an array of 3x6 clusters, 2x2 blocks at pmax 64, whose RAMs and
 #: LUT4 fit the LFE5U-85F (208 DP16KD, 83,640 LUT4): 10x12 = 120 clusters, 132 DP16KD, 40,873
 #: LUT4 and 31,300 FF in nextpnr's count (December 2026), so the RAMs, not the LUT4, bound a
-#: larger array. ``medium`` is the largest array that the PyPI nextpnr has routed here (the
-#: ULX3S board's default, ``docs/board.md``; 36x54 and 30x36 did not route; nextpnr's placer
-#: took 2 to 7 minutes an iteration on ``large`` on a shared 2-core machine).
+#: larger array. ``medium`` is the ULX3S board's default (``docs/board.md``); it was the
+#: largest array the PyPI nextpnr routed here until the large one's cluster RAMs were given
+#: sites (:data:`DESIGN_FLOWS`).
 DESIGN_SIZES = {
     "small": HarmonicConfig(array=(12, 18), blocks=(2, 2), pmax=64),
     "medium": HarmonicConfig(array=(24, 36), blocks=(2, 2), pmax=64),
