@@ -11,7 +11,7 @@ and the placer pulls every cluster's nodes to its RAM. The other cells, the bord
 included, are placed as before. Measured: with the static placer the grid stays a grid, but
 the large size was still too congested to route, and the 12x18 design gained nothing; with
 nextpnr's HeAP placer the anchors spread the cells from the first iteration, and the large
-size placed in about 150 s and routed on every seed (where HeAP alone took 8 to 9 minutes an
+size placed in 150 to 275 s and routed on every seed (where HeAP alone took 8 to 9 minutes an
 iteration and did not converge). So ``gen.timing`` floorplans the medium and large sizes
 (``DESIGN_FLOWS``), and any size when asked, ``--floorplan``.
 

@@ -46,8 +46,8 @@ from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
-__all__ = ["FAMILIES", "DESIGN_SIZES", "DESIGN_FLOWS", "ROUTERS", "PLACERS", "ToolNotFoundError", "TimingError",
-           "find_tool", "silent_failure", "critical_path", "estimate_fmax", "design_timing",
+__all__ = ["FAMILIES", "DESIGN_SIZES", "DESIGN_FLOWS", "ROUTERS", "PLACERS", "ToolNotFoundError",
+           "TimingError", "find_tool", "silent_failure", "critical_path", "estimate_fmax", "design_timing",
            "design_table", "format_table", "main"]
 
 #: Per family: Yosys synthesis command, nextpnr tool, default device option and package, and
@@ -80,7 +80,7 @@ DESIGN_SIZES = {
 #: ``--router`` and ``--floorplan`` / ``--no-floorplan`` override them. The small size routes
 #: on the static placer with router1 (HeAP packs it too densely for router1). The larger ones
 #: take HeAP with the cluster RAMs at their sites: anchored, HeAP placed the large size in
-#: about 150 s (12 to 23 s an iteration), where unanchored it took 8 to 9 minutes an
+#: 150 to 275 s (12 to 23 s an iteration), where unanchored it took 8 to 9 minutes an
 #: iteration and did not converge in 105 minutes, and the static placer's placements did not
 #: route (December 2026, ``docs/architecture.md``).
 DESIGN_FLOWS = {
@@ -514,6 +514,7 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
     for name in sizes:
         config = DESIGN_SIZES[name]
         flow = DESIGN_FLOWS[name]
+        plan = flow["floorplan"] if floorplan is None else floorplan
         work = out / name
         work.mkdir(parents=True, exist_ok=True)
         src = work / "top.v"
@@ -525,8 +526,7 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
                                router=router or flow["router"],
                                ram_output_registers=ram_output_registers, speed=speed,
                                density=density, placer=placer or flow["placer"],
-                               cluster_grid=(config.cluster_grid if (flow["floorplan"]
-                                             if floorplan is None else floorplan) else None))
+                               cluster_grid=config.cluster_grid if plan else None)
         results[name] = {"config": config.as_dict(), **result}
         if progress is not None:
             progress(format_table(result))
