@@ -27,7 +27,7 @@ from hdl.bus_tree import BusStage, check_grid, cluster_order, delayed, fan_out, 
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
-from hdl.params import ARRAY_READ_STAGES, FLAG_OR_FANIN, HOST_PORT_LATENCY, HarmonicConfig
+from hdl.params import ARRAY_READ_STAGES, HOST_PORT_LATENCY, HarmonicConfig
 
 __all__ = ["ArrayDatapath", "Array", "read_groups"]
 
@@ -235,21 +235,25 @@ class ArrayDatapath(wiring.Component):
 
         # -- Early and Cvg: pipelined OR trees ----------------------------------------------
         # 4752 flags in one combinational OR would be a dozen LUT levels and a chip-wide net
-        # into the control's next state. One register per cluster, then stages of
-        # FLAG_OR_FANIN inputs: `flag_latency` cycles, which the control waits for.
+        # into the control's next state. One register per cluster, then `flag_tree_stages`
+        # levels of at most FLAG_OR_FANIN inputs, each over a run of the trees' order (its
+        # clusters lie together): `flag_latency` cycles, which the control waits for.
+        levels = self.config.flag_tree_stages
+        up_tree = tree_parents(len(flat), levels) if levels else []
         for name in ("changed", "stuck"):
-            level = [getattr(flat[k], name) for k in order]      # the trees' order
-            stage = 0
-            while True:
-                regs = [Signal(name=f"{name}_or_{stage}_{i}") for i in range(
-                    -(-len(level) // FLAG_OR_FANIN) if stage else len(level))]
+            level = []
+            for t, k in enumerate(order):
+                reg = Signal(name=f"{name}_or_0_{t}")
+                m.d.sync += reg.eq(getattr(flat[k], name))
+                level.append(reg)
+            stage = 1
+            # The bus tree's wiring read upwards: a register ORs the copies it would feed.
+            for parents in reversed(up_tree):
+                regs = [Signal(name=f"{name}_or_{stage}_{i}") for i in range(max(parents) + 1)]
                 for i, reg in enumerate(regs):
-                    group = (level[i * FLAG_OR_FANIN:(i + 1) * FLAG_OR_FANIN] if stage
-                             else [level[i]])
+                    group = [v for v, up in zip(level, parents) if up == i]
                     m.d.sync += reg.eq(Cat(*group).any())
                 level, stage = regs, stage + 1
-                if len(level) == 1:
-                    break
             assert stage == self.config.flag_latency
             m.d.comb += getattr(self, name).eq(level[0])
         return m

@@ -19,7 +19,7 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import memory, wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.bus_tree import delayed
+from hdl.bus_tree import delayed, fan_out
 from hdl.links import ControlBus
 from hdl.params import RAM_DEPTH, RAM_WIDTH, HarmonicConfig
 
@@ -45,12 +45,18 @@ class Border(wiring.Component):
     Parameters
     ----------
     config : HarmonicConfig
+    stages : int
+        Registers between the inputs and the RAMs (default 0): the control the RAMs use
+        (the bus's members, the block, the write enable and the clear) reaches each RAM
+        through a tree of copies this deep (:func:`hdl.bus_tree.fan_out`, along the
+        border), so no one register drives every border node. The whole design passes
+        ``config.BUS_TREE_STAGES`` and the control's bus, as the clusters get it.
 
     Members
     -------
     ctrl : In(ControlBus)
         The same control bus as the clusters (its ``raddr``/``waddr`` address the border
-        RAMs too).
+        RAMs too), ``stages`` cycles ahead of them.
     block_row, block_col : In
         Block being computed (raster position).
     write_en : In(1)
@@ -67,10 +73,13 @@ class Border(wiring.Component):
         Bits of the border nodes left and right of the array.
     """
 
-    def __init__(self, config: HarmonicConfig):
+    def __init__(self, config: HarmonicConfig, *, stages: int = 0):
         if not isinstance(config, HarmonicConfig):
             raise TypeError(f"config must be a HarmonicConfig, not {config!r}")
+        if not isinstance(stages, int) or stages < 0:
+            raise ValueError(f"stages must be a non-negative integer, not {stages!r}")
         self.config = config
+        self.stages = stages
         br, bc = config.blocks
         super().__init__({
             "ctrl": In(ControlBus(config)),
@@ -103,8 +112,9 @@ class Border(wiring.Component):
         raddr, w_addr = self.ctrl.raddr, self.ctrl.waddr
         self.memories = {}
 
+        # Each side's write address and strobe, as the bus and the block give them now.
+        writes = []
         for side, length_attr, source, (di, dj) in SIDES:
-            length = getattr(c, length_attr)
             # The slot written belongs to the neighbouring block (di, dj) away, if it exists.
             if di > 0:
                 exists = self.block_row < br - 1
@@ -115,30 +125,45 @@ class Border(wiring.Component):
             else:
                 exists = self.block_col > 0
             delta = (di * bc + dj) * c.words_per_block
-            waddr_now = Signal(c.address_width, name=f"{side}_waddr_now")
-            we_now = Signal(name=f"{side}_we_now")
             # The clear pass zeroes this block's own slot; otherwise write the neighbour's.
-            m.d.comb += [
-                waddr_now.eq(Mux(self.clear, w_addr,
-                                 w_addr + Const(delta % RAM_DEPTH, c.address_width))),
-                we_now.eq(node.write & (self.clear | self.write_en & exists)),
-            ]
-            # Registered like the clusters' writes (WRITE_STAGES), data included, so the edge
-            # nodes' adders end at flip-flops, not at these RAMs.
-            stages = c.WRITE_STAGES
-            waddr = delayed(m, waddr_now, stages, name=f"{side}_waddr")
-            we = delayed(m, we_now, stages, name=f"{side}_we")
-            src_now = getattr(self, source)
-            src = delayed(m, Cat(src_now[i] & ~self.clear for i in range(length)), stages,
-                          name=f"{side}_wdata")
+            shifted = (w_addr + Const(delta % RAM_DEPTH, c.address_width))[:c.address_width]
+            writes.append(Cat(Mux(self.clear, w_addr, shifted),
+                              node.write & (self.clear | self.write_en & exists)))
+        # The RAMs around the array, side after side, each with its copy of the control
+        # (its side's write, the read address, the bit strobe, the clear), `stages` later.
+        rams = [(s_, k) for s_, (side, length_attr, _, _) in enumerate(SIDES)
+                for k in range(-(-getattr(c, length_attr) // RAM_WIDTH))]
+        wide = len(writes[0])
+
+        def leaf(t, up):
+            side = rams[t][0]
+            return Cat(up[side * wide:(side + 1) * wide], up[4 * wide:])
+
+        copies = fan_out(m, Cat(*writes, raddr, node.bit, self.clear), len(rams),
+                         name="border_ctrl", stages=self.stages, leaf=leaf)
+        aw = c.address_width
+
+        for s_, (side, length_attr, source, _) in enumerate(SIDES):
+            length = getattr(c, length_attr)
             out_bits = []
             self.memories[side] = []
+            src_now = getattr(self, source)
             for k in range(-(-length // RAM_WIDTH)):
+                copy = copies[rams.index((s_, k))]
+                waddr_now, we_now = copy[:aw], copy[aw]
+                raddr_k, bit_k, clear_k = copy[wide:wide + aw], copy[wide + aw], copy[-1]
                 lo, hi = k * RAM_WIDTH, min(length, (k + 1) * RAM_WIDTH)
+                # Registered like the clusters' writes (WRITE_STAGES), data included, so the
+                # edge nodes' adders end at flip-flops, not at these RAMs.
+                stages = c.WRITE_STAGES
+                waddr = delayed(m, waddr_now, stages, name=f"{side}_waddr_{k}")
+                we = delayed(m, we_now, stages, name=f"{side}_we_{k}")
+                src = delayed(m, Cat(src_now[i] & ~clear_k for i in range(lo, hi)), stages,
+                              name=f"{side}_wdata_{k}")
                 # ``no_rw_check`` as in the cluster: a read never meets a write to its word
-                # (writes go to the neighbour's slot, or words behind the reads in the clear pass;
-                # tests/test_collisions.py). Without it Yosys puts a bypass between this
-                # RAM's output and its register (the critical path once the writes were
+                # (writes go to the neighbour's slot, or words behind the reads in the clear
+                # pass; tests/test_collisions.py). Without it Yosys puts a bypass between
+                # this RAM's output and its register (the critical path once the writes were
                 # registered).
                 mem = memory.Memory(shape=hi - lo, depth=RAM_DEPTH, init=[],
                                     attrs={"no_rw_check": 1})
@@ -147,18 +172,18 @@ class Border(wiring.Component):
                 rd = mem.read_port()
                 wr = mem.write_port()
                 m.d.comb += [
-                    rd.addr.eq(raddr),
+                    rd.addr.eq(raddr_k),
                     wr.addr.eq(waddr),
                     wr.en.eq(we),
-                    wr.data.eq(src[lo:hi]),
+                    wr.data.eq(src),
                 ]
                 # Registered like the clusters' port A, in step with them.
                 q = Signal(hi - lo, name=f"{side}_rdata_{k}", reset_less=True)
                 m.d.sync += q.eq(rd.data)
-                out_bits.append(q)
-            # Gated to 0 outside a word, as the nodes do, so the edge nodes' carries flush,
-            # and registered like the nodes' send registers (READ_LATENCY = 3).
-            send = Signal(length, name=f"{side}_send")
-            m.d.sync += send.eq(Cat(*out_bits) & node.bit.replicate(length))
-            m.d.comb += getattr(self, side).eq(send)
+                # Gated to 0 outside a word, as the nodes do, so the edge nodes' carries
+                # flush, and registered like the nodes' send registers (READ_LATENCY = 3).
+                send = Signal(hi - lo, name=f"{side}_send_{k}")
+                m.d.sync += send.eq(q & bit_k.replicate(hi - lo))
+                out_bits.append(send)
+            m.d.comb += getattr(self, side).eq(Cat(*out_bits))
         return m

@@ -3,10 +3,10 @@
 The control registers its bus once (:class:`hdl.control.Control`), but one register cannot
 drive every node and RAM of the array at speed: with one net per strobe across the chip, the
 ``bit`` strobe's route alone was 7.8 ns of the 9.8 ns critical path at 12x18 (nextpnr-ecp5).
-So every cluster, the border nodes and the decision window take the bus through a
-:class:`BusStage` of their own, ``BUS_TREE_STAGES`` registers deep: the control's register
-then drives one flip-flop per unit, and each unit's copy drives only that unit's nodes and
-RAM. Every unit sees the same strobes, ``BUS_TREE_STAGES`` cycles later (``BUS_LATENCY = 1 +
+So every cluster takes the bus through a :class:`BusStage` of its own, ``BUS_TREE_STAGES``
+registers deep, and the border nodes' RAMs and the decision window through trees of their
+own as deep (``hdl/border.py``, ``hdl/window.py``): the control's register then drives a few
+flip-flops, and each cluster's copy drives only that cluster's nodes and RAM. Every unit sees the same strobes, ``BUS_TREE_STAGES`` cycles later (``BUS_LATENCY = 1 +
 BUS_TREE_STAGES`` from the FSM, which the cycle model counts). The array's host word port
 (address, write data, write strobe: the event engine's and the host's accesses) goes through
 a tree of the same depth (:func:`fan_out`): at 48 clusters its write data was one net from
@@ -14,7 +14,10 @@ the owner multiplexer to every RAM, 13 ns of routing.
 
 With ``BUS_TREE_STAGES > 1`` the copies form a tree over the clusters along a Hilbert curve
 (:func:`cluster_order`, :func:`tree_parents`): each register of a level feeds at most ``g``
-of the next, and the last level has one copy per cluster.
+of the next, and the last level has one copy per cluster. The depth follows how far the
+copies lie apart, not only how many there are (``HarmonicConfig.BUS_TREE_STAGES``,
+:data:`hdl.params.BUS_TREE_REACH`); the OR trees that bring the clusters' flags and the
+window's taps back read the same wiring upwards.
 
 The copies are equal, and synthesis tools merge equal flip-flops (Yosys ``opt_merge``, XST's
 equivalent register removal), which would rebuild the one chip-wide net. They carry

@@ -33,9 +33,9 @@ __all__ = [
     "HOST_PORT_LATENCY",
     "ARRAY_READ_STAGES",
     "BUS_TREE_FANOUT",
+    "BUS_TREE_REACH",
+    "WINDOW_TREE_MIN_STAGES",
     "EVENT_CYCLE_DELAY",
-    "POSITION_LATENCY",
-    "SELECT_LATENCY",
     "arithmetic_schedule",
 ]
 
@@ -86,22 +86,27 @@ HOST_PORT_LATENCY = 2
 #: RAMs' output registers were packed (9.9 ns, 8 ns of it routing). The multiplexer is built
 #: for exactly 1.
 ARRAY_READ_STAGES = 1
-#: Copies one register of the tree that carries the control bus and the array's host word
-#: port to the clusters (``hdl/bus_tree.py``) feeds at most: the tree has the fewest levels
-#: (``HarmonicConfig.BUS_TREE_STAGES``) that keep every level's fan-out within it. One level
-#: met timing at 12 clusters; at 48 the one level was a chip-wide net (14-16 ns of routing
-#: on the ECP5), so 48 clusters get two levels (7, then 48 copies), the paper's 264 three
-#: (6, 38, then 264 copies).
+#: Copies one register of the trees over the clusters (``hdl/bus_tree.py``) feeds at most:
+#: the trees have at least the fewest levels that keep every level's fan-out within it (one
+#: up to 16 clusters, two up to 256, ...).
 BUS_TREE_FANOUT = 16
-#: Register stages between the robot's ``x``, ``y`` and the selects of the decision window's
-#: stage 1 (``hdl/window.py``): the decoded selects, a row of clusters' copy, a cluster's copy.
-SELECT_LATENCY = 3
-#: A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's selects and
-#: the top's robot-block compare in cycle c + POSITION_LATENCY (``hdl/top.py``: the host's
-#: register, the register after the position module, then the window's three select
-#: registers, :data:`SELECT_LATENCY`, and the compare's three): a pass whose first bit
-#: the nodes send in cycle D uses it if c + POSITION_LATENCY <= D.
-POSITION_LATENCY = 2 + SELECT_LATENCY
+#: Clusters of the cluster grid's half-perimeter one level of a tree over the clusters may
+#: span: the trees have at least ``ceil((rows + cols) / BUS_TREE_REACH)`` levels for a grid of
+#: rows x cols clusters (``HarmonicConfig.BUS_TREE_STAGES``). The depth the chip asks for
+#: goes with how far a copy's net runs, not with how many copies there are (nextpnr-ecp5,
+#: LFE5U-85F, 150 MHz): one level over 4x3 clusters (12x18 nodes) met timing; at 8x6
+#: (24x36) one level was a chip-wide net (14-16 ns of routing) and two were off the critical
+#: path; at 10x12 (30x72) two levels gave 70.6 MHz, with 9.1-12.3 ns on one net from the
+#: port tree's root to a first-level copy up to 94 tiles away; three levels of every tree
+#: over the clusters took them all off the critical paths (93.5 to 111.7 MHz, the paths then
+#: inside a cluster, the decision and a read group). 8 clusters a level is what held at all
+#: three sizes.
+BUS_TREE_REACH = 8
+#: Levels the decision window's trees (its selects' copies, its OR over the taps,
+#: ``hdl/window.py``) keep at least, however small the array: two, a row of clusters' copy
+#: and a cluster's, and two levels of OR, as at every size before the trees followed
+#: :data:`BUS_TREE_REACH`.
+WINDOW_TREE_MIN_STAGES = 2
 
 
 def arithmetic_schedule(pmax: int, levels: int = DEFAULT_LEVELS,
@@ -317,16 +322,52 @@ class HarmonicConfig:
     WRITE_STAGES = 1
     @property
     def BUS_TREE_STAGES(self) -> int:
-        """Register stages of the tree that carries the control bus and the array's host
-        word port (address, write data, write strobe) to the clusters (``hdl/bus_tree.py``):
-        every cluster, the border nodes and the decision window take them through copies of
-        their own, this many registers after the control's, so no net runs from one register
-        to every node or RAM. The fewest levels whose fan-out is at most
-        :data:`BUS_TREE_FANOUT` (1 up to 16 clusters, 2 up to 256, ...)."""
+        """Register stages of the trees over the clusters (``hdl/bus_tree.py``): the control
+        bus and the array's host word port (address, write data, write strobe) reach every
+        cluster, the border nodes' RAMs and the decision window through copies of their own,
+        this many registers after the control's, so no net runs from one register to every
+        node or RAM; the Early/Cvg OR trees have as many levels above the clusters' registers
+        and the window's trees at least as many. The fewest levels whose fan-out is at most
+        :data:`BUS_TREE_FANOUT`, and at least ``ceil((rows + cols) / BUS_TREE_REACH)`` for
+        the rows x cols cluster grid: 1 at 4x3 clusters, 2 at 8x6, 3 at 10x12, 5 at the
+        paper's 22x12."""
         stages = 1
         while BUS_TREE_FANOUT ** stages < self.n_clusters:
             stages += 1
-        return stages
+        reach = -(-sum(self.cluster_grid) // BUS_TREE_REACH)
+        return max(stages, reach)
+
+    @property
+    def WINDOW_TREE_STAGES(self) -> int:
+        """Levels of the decision window's trees (``hdl/window.py``): the copies of its
+        selects, from the decoded robot position to one copy per cluster's tap, and the OR
+        over the taps. As many as the bus's tree, at least :data:`WINDOW_TREE_MIN_STAGES`."""
+        return max(WINDOW_TREE_MIN_STAGES, self.BUS_TREE_STAGES)
+
+    @property
+    def SELECT_LATENCY(self) -> int:
+        """Register stages between the robot's ``x``, ``y`` and the selects of the decision
+        window's stage 1 (``hdl/window.py``): the decoded selects, then the select tree's
+        :attr:`WINDOW_TREE_STAGES` levels (its leaf, a cluster's copy, decodes the cluster's
+        band match)."""
+        return 1 + self.WINDOW_TREE_STAGES
+
+    @property
+    def POSITION_LATENCY(self) -> int:
+        """A ``ROBOT_X``/``ROBOT_Y`` write in bus cycle c reaches the decision window's
+        selects and the top's robot-block compare in cycle c + POSITION_LATENCY
+        (``hdl/top.py``): the host's register, the register after the position module, then
+        the window's :attr:`SELECT_LATENCY` (the compare is delayed as much). A pass whose
+        first bit the nodes send in cycle D uses it if c + POSITION_LATENCY <= D."""
+        return 2 + self.SELECT_LATENCY
+
+    @property
+    def WINDOW_LATENCY(self) -> int:
+        """Register stages between the nodes' bits and the decision window's outputs
+        (``hdl/window.py``): the taps' two stages, the OR tree's
+        :attr:`WINDOW_TREE_STAGES` levels, then the five streams once more, by the
+        decision."""
+        return 3 + self.WINDOW_TREE_STAGES
 
     @property
     def BUS_LATENCY(self) -> int:
@@ -355,12 +396,23 @@ class HarmonicConfig:
     @property
     def flag_latency(self) -> int:
         """Register stages of the array's Early and Cvg OR trees (``hdl/array.py``): one
-        register per cluster, then one per stage of :data:`FLAG_OR_FANIN` inputs."""
-        stages, n = 1, self.n_clusters
-        while n > 1:
-            n = -(-n // FLAG_OR_FANIN)
+        register per cluster, then the levels of an OR tree over them
+        (:attr:`flag_tree_stages`)."""
+        return 1 + self.flag_tree_stages
+
+    @property
+    def flag_tree_stages(self) -> int:
+        """Levels of the Early and Cvg OR trees above the clusters' registers: the fewest
+        whose fan-in is at most :data:`FLAG_OR_FANIN` (at most three LUT4 levels between two
+        registers), and as many as the bus's tree (:attr:`BUS_TREE_STAGES`), whose reach
+        holds for them too (a group's clusters lie together along the trees' Hilbert curve;
+        its register lies by them). None for one cluster."""
+        if self.n_clusters == 1:
+            return 0
+        stages = 0
+        while FLAG_OR_FANIN ** stages < self.n_clusters:
             stages += 1
-        return stages
+        return max(stages, self.BUS_TREE_STAGES)
 
     @property
     def block_decide_cycles(self) -> int:

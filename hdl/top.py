@@ -18,9 +18,9 @@ host/robot interface.
              +---------+                           4 neighbours) -> Decision
 
 The robot's window (:mod:`hdl.window`) is a tap per cluster over its nodes' bits and the bits
-around them (two registered stages, column offset and row offset), two registered levels of
-OR over the taps and a register stage by the decision, so the decision module sees the five
-streams ``WINDOW_LATENCY`` cycles after the nodes do.
+around them (two registered stages, column offset and row offset), a registered OR tree over
+the taps and a register stage by the decision, so the decision module sees the five streams
+``config.WINDOW_LATENCY`` cycles after the nodes do.
 """
 
 from __future__ import annotations
@@ -32,15 +32,15 @@ from amaranth.lib.wiring import In
 
 from hdl.array import ArrayDatapath
 from hdl.border import Border
-from hdl.bus_tree import BusStage, delayed
+from hdl.bus_tree import delayed
 from hdl.control import Control
 from hdl.decision import Decision
 from hdl.host import HostBus, HostInterface
-from hdl.params import POSITION_LATENCY, SELECT_LATENCY, HarmonicConfig
+from hdl.params import HarmonicConfig
 from hdl.position import Position, divmod_tables
-from hdl.window import WINDOW_LATENCY, Window
+from hdl.window import Window
 
-__all__ = ["HarmonicTop", "WINDOW_LATENCY"]
+__all__ = ["HarmonicTop"]
 
 class HarmonicTop(wiring.Component):
     """Top level of the harmonic-control design.
@@ -65,7 +65,7 @@ class HarmonicTop(wiring.Component):
         self.config = config
         super().__init__({"bus": In(HostBus(config))})
         self.datapath = ArrayDatapath(config, cluster_module=cluster_module)
-        self.border = Border(config)
+        self.border = Border(config, stages=config.BUS_TREE_STAGES)
         self.control = Control(config)
         self.host = HostInterface(config)
 
@@ -87,17 +87,15 @@ class HarmonicTop(wiring.Component):
 
         # -- control bus, border nodes, Early and Cvg -------------------------------------
         # The clusters take the bus through copies of its registers (hdl/bus_tree.py), the
-        # border nodes through one of their own, with the block they run in step.
+        # border's RAMs through a tree of their own, with the block they run in step.
         wiring.connect(m, ctl.bus, dp.ctrl)
-        m.submodules.bus_stage_border = border_bus = BusStage(c)
-        wiring.connect(m, ctl.bus, border_bus.i)
-        wiring.connect(m, border_bus.o, border.ctrl)
         tree = c.BUS_TREE_STAGES
+        wiring.connect(m, ctl.bus, border.ctrl)
         m.d.comb += [
-            border.block_row.eq(delayed(m, ctl.block_row, tree, name="border_block_row")),
-            border.block_col.eq(delayed(m, ctl.block_col, tree, name="border_block_col")),
-            border.write_en.eq(delayed(m, ctl.border_write, tree, name="border_write")),
-            border.clear.eq(delayed(m, ctl.border_clear, tree, name="border_clear")),
+            border.block_row.eq(ctl.block_row),
+            border.block_col.eq(ctl.block_col),
+            border.write_en.eq(ctl.border_write),
+            border.clear.eq(ctl.border_clear),
             dp.north_in.eq(border.north),
             dp.south_in.eq(border.south),
             dp.west_in.eq(border.west),
@@ -243,13 +241,13 @@ class HarmonicTop(wiring.Component):
         # Registered as often as the window's selects, so that a pass takes a position write
         # in both or in neither (POSITION_LATENCY); the block changes at least five cycles
         # (E0 .. E4) before a pass starts.
-        here = delayed(m, rp_inside & (rp_block == ctl.block), SELECT_LATENCY,
+        here = delayed(m, rp_inside & (rp_block == ctl.block), c.SELECT_LATENCY,
                        name="robot_here")
         # The window runs in step with the nodes: the control's pass strobes and `bit` go
         # through as many registers as the bus's tree.
         pass_start = delayed(m, ctl.pass_start, tree, name="window_pass_start")
         pass_cut = delayed(m, ctl.pass_cut, tree, name="window_pass_cut")
-        start = Signal(WINDOW_LATENCY)
+        start = Signal(c.WINDOW_LATENCY)
         m.d.sync += start.eq(Cat(pass_start & here, start[:-1]))
         # The decision cycle of a visit's last iteration also raises pass_start (a next
         # iteration starts there speculatively); only a pass that goes on is read, so the
@@ -265,7 +263,7 @@ class HarmonicTop(wiring.Component):
                           replica=True)
         goes_on = Signal()
         m.d.sync += goes_on.eq(start[2] & sending)
-        arm = delayed(m, goes_on, WINDOW_LATENCY - 5, name="decision_arm")
+        arm = delayed(m, goes_on, c.WINDOW_LATENCY - 5, name="decision_arm")
         decision_start = Signal()
         m.d.sync += decision_start.eq(arm)
         # The decision samples the precision with `arm`, through a register of the top's: the
@@ -279,7 +277,7 @@ class HarmonicTop(wiring.Component):
         # A pass cut after a visit's last iteration (its speculative start, hdl/control.py)
         # gives no decision: its cut, delayed like its start, marks the decision in flight,
         # and only unmarked ones are kept for the host.
-        cut = Signal(WINDOW_LATENCY)
+        cut = Signal(c.WINDOW_LATENCY)
         m.d.sync += cut.eq(Cat(pass_cut, cut[:-1]))
         spoilt = Signal()
         with m.If(decision_start):
@@ -295,12 +293,12 @@ class HarmonicTop(wiring.Component):
         # cycle before that: a pass starting then (or earlier) did not use the new position
         # and is marked stale, the next one is the first to use it, so a decision is fresh
         # exactly when its pass used the last position written.
-        moved_at = Signal(POSITION_LATENCY - 1)
+        moved_at = Signal(c.POSITION_LATENCY - 1)
         m.d.sync += moved_at.eq(Cat(host.robot_moved, moved_at[:-1]))
         moved = Signal()
         m.d.comb += moved.eq(moved_at[-1])
         # Travels with `start`: no position write since the pass began (the decision is fresh).
-        clean = Signal(WINDOW_LATENCY)
+        clean = Signal(c.WINDOW_LATENCY)
         m.d.sync += clean.eq(Mux(moved, 0, Cat(pass_start & here, clean[:-1])))
         dir_fresh = Signal()
         with m.If(keep):

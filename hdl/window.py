@@ -16,9 +16,9 @@ on one of its nodes; then an OR of the taps::
              the ones left and right of it), one of cc column offsets
     stage 2  per cluster: the five bits at row offset y % cr, one of cr row offsets, masked by
              "the robot is in this cluster" (y // cr == i and x // cc == j)
-    stage 3  OR of groups of ceil(sqrt(n)) taps, the n clusters along a Hilbert curve
-    stage 4  OR of the groups
-    stage 5  the five streams again: the stages before sit by the array's bits, the decision
+    stage 3  an OR tree over the taps, the clusters along the trees' Hilbert curve
+    ..       (``config.WINDOW_TREE_STAGES`` levels, as deep as the bus's tree, at least 2)
+    last     the five streams again: the stages before sit by the array's bits, the decision
              module elsewhere (one 5.2 ns net between them at 24x36, 5.3 ns at 12x18)
 
 Both stages' multiplexers are trees of 2:1 multiplexers (:func:`_mux`): Yosys maps them to
@@ -28,15 +28,15 @@ Both stages' multiplexers are trees of 2:1 multiplexers (:func:`_mux`): Yosys ma
 band out of those, each a multiplexer across the whole array: at 30x72 every node's bit crossed
 the chip to its row's multiplexer, the most overused kind of net in router2's heatmap.)
 
-The selects (band indices and offsets) are registered from ``x`` and ``y``, then once more
-as a copy per row of clusters, then once more as a copy per cluster, by the tap it selects
-(one register driving every cluster's tap would be a chip-wide net; one driving every padded
-row was 12.2 ns of routing at 24x36; a row's copy driving its taps, a row of clusters across
-the chip, 10.7 ns with an 8.1 ns net to the farthest): stage 1 uses them
-:data:`hdl.params.SELECT_LATENCY` cycles after ``x`` and ``y``, stage 2 a copy of the row
-offset and the band match a cycle later. They are static while the robot
-stays on its node. The streams come out :data:`WINDOW_LATENCY` cycles after the nodes send
-them.
+The selects (band indices and offsets) are registered from ``x`` and ``y``, then copied
+through a tree over the clusters like the bus's (:func:`hdl.bus_tree.fan_out`,
+``config.WINDOW_TREE_STAGES`` levels), whose leaf, a cluster's copy by its tap, decodes the
+cluster's band match: one register driving every cluster's tap would be a chip-wide net (one
+driving every padded row was 12.2 ns of routing at 24x36; a copy per row of clusters driving
+its row's taps, 10.7 ns at 24x36, 9.7 ns at 30x72). Stage 1 uses them
+``config.SELECT_LATENCY`` cycles after ``x`` and ``y``, stage 2 a copy of the row offset and
+the band match a cycle later. They are static while the robot stays on its node. The streams
+come out ``config.WINDOW_LATENCY`` cycles after the nodes send them (:mod:`hdl.params`).
 """
 
 from __future__ import annotations
@@ -49,11 +49,11 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.bus_tree import REPLICA_ATTRS, cluster_order
-from hdl.params import SELECT_LATENCY, HarmonicConfig
+from hdl.bus_tree import cluster_order, fan_out, tree_parents
+from hdl.params import HarmonicConfig
 from hdl.position import divmod_tables
 
-__all__ = ["Window", "WINDOW_LATENCY"]
+__all__ = ["Window"]
 
 
 def _mux(values, sel):
@@ -69,10 +69,6 @@ def _mux(values, sel):
         level = [Mux(sel[bit], level[k + 1], level[k]) if k + 1 < len(level) else level[k]
                  for k in range(0, len(level), 2)]
     return level[0]
-
-
-#: Register stages between the nodes' bits and the window's outputs.
-WINDOW_LATENCY = 5
 
 
 class Window(wiring.Component):
@@ -93,10 +89,10 @@ class Window(wiring.Component):
         Bits of the border nodes left and right of the array.
     x, y : In
         Robot's node in the block (column, row); a pass uses them if they were set
-        :data:`SELECT_LATENCY` cycles before the nodes send its first bit.
+        ``config.SELECT_LATENCY`` cycles before the nodes send its first bit.
     h, n, e, s, w : Out(1)
         Registered: the streams of the robot's node and of its northern, eastern, southern
-        and western neighbours, :data:`WINDOW_LATENCY` cycles after ``bits``.
+        and western neighbours, ``config.WINDOW_LATENCY`` cycles after ``bits``.
     """
 
     def __init__(self, config: HarmonicConfig):
@@ -138,32 +134,29 @@ class Window(wiring.Component):
         x_band, x_off = divmod_tables(self.x, cc, C)
         y_band, y_off = divmod_tables(self.y, cr, R)
         m.d.sync += [band_x.eq(x_band), off_x.eq(x_off), band_y.eq(y_band), off_y.eq(y_off)]
-        # Once more, a copy per row of clusters (they lie side by side, a row of the chip):
-        # one register driving every cluster's tap would be a chip-wide net.
-        row_selects = []
-        for i in range(gr):
-            # Equal copies: marked so that synthesis does not merge them (hdl.bus_tree).
-            copies = tuple(Signal.like(sig, name=f"window_{what}_{i}", attrs=dict(REPLICA_ATTRS))
-                           for what, sig in (("band_x", band_x), ("band_y", band_y),
-                                             ("off_x", off_x), ("off_y", off_y)))
-            m.d.sync += [copy.eq(sig) for copy, sig in zip(copies, (band_x, band_y, off_x,
-                                                                      off_y))]
-            row_selects.append(copies)
+        # Then through a tree to a copy per cluster, by its tap (hdl/bus_tree.py, the
+        # clusters along the trees' Hilbert curve): one register driving every tap would be
+        # a chip-wide net. The leaf keeps the offsets and decodes its cluster's band match.
+        order = cluster_order(gr, gc)
+        wx, wy = len(off_x), len(off_y)
+
+        def leaf(t, up):
+            i, j = divmod(order[t], gc)
+            match = (up[wx + wy:wx + wy + len(band_x)] == j) & (up[wx + wy + len(band_x):] == i)
+            return Cat(up[:wx + wy], match)
+
+        selects = [None] * (gr * gc)
+        for t, copy in enumerate(fan_out(m, Cat(off_x, off_y, band_x, band_y), gr * gc,
+                                         name="window_select", stages=c.WINDOW_TREE_STAGES,
+                                         leaf=leaf)):
+            selects[order[t]] = copy
 
         # -- stages 1 and 2: a tap per cluster, on its own nodes and the ones around it -----
         taps = []
         for i in range(gr):
-            row_bx, row_by, row_ox, row_oy = row_selects[i]
             for j in range(gc):
-                # The selects once more, the cluster's own copy (marked, as above): the row's
-                # copy drives a register a cluster, not every multiplexer of the row's taps.
-                ox = Signal.like(row_ox, name=f"window_off_x_{i}_{j}",
-                                 attrs=dict(REPLICA_ATTRS))
-                oy = Signal.like(row_oy, name=f"window_off_y_{i}_{j}",
-                                 attrs=dict(REPLICA_ATTRS))
-                match = Signal(name=f"window_match_{i}_{j}")
-                m.d.sync += [ox.eq(row_ox), oy.eq(row_oy),
-                             match.eq((row_by == i) & (row_bx == j))]
+                copy = selects[i * gc + j]
+                ox, oy, match = copy[:wx], copy[wx:wx + wy], copy[wx + wy]
                 # The cluster's patch: padded rows i*cr .. +cr+1, columns j*cc .. +cc+1.
                 patch = [padded[i * cr + r][j * cc: j * cc + cc + 2] for r in range(cr + 2)]
 
@@ -196,21 +189,19 @@ class Window(wiring.Component):
                                        row(west, 0)) & here.replicate(5))
                 taps.append(tap)
 
-        # -- stages 3 and 4: the OR of the taps, two levels of ceil(sqrt(n)) inputs ---------
-        # The taps along the trees' Hilbert curve (hdl/bus_tree.py): a group's taps lie
-        # together.
-        taps = [taps[k] for k in cluster_order(gr, gc)]
-        fanin = max(2, math.isqrt(len(taps) - 1) + 1)
-        groups = []
-        for g in range(0, len(taps), fanin):
-            reg = Signal(5, name=f"window_or_{g // fanin}")
-            m.d.sync += reg.eq(reduce(or_, taps[g:g + fanin]))
-            groups.append(reg)
-        assert len(groups) <= fanin
-        streams = Signal(5, name="window_streams")
-        m.d.sync += streams.eq(reduce(or_, groups))
+        # -- stages 3 ..: the OR of the taps, a tree over the clusters ----------------------
+        # The bus tree's wiring read upwards (hdl/bus_tree.py): a register ORs the taps, or
+        # the registers, it would feed, so that a group's taps lie together.
+        level = [taps[k] for k in order]
+        for stage, parents in enumerate(reversed(tree_parents(len(level),
+                                                              c.WINDOW_TREE_STAGES))):
+            regs = [Signal(5, name=f"window_or_{stage}_{g}") for g in range(max(parents) + 1)]
+            for g, reg in enumerate(regs):
+                m.d.sync += reg.eq(reduce(or_, [v for v, up in zip(level, parents) if up == g]))
+            level = regs
+        streams = level[0]
         picked = dict(zip("hnesw", streams))
 
-        # -- stage 5: the streams registered again, for the placer to put by the decision --
+        # -- last stage: the streams registered again, for the placer to put by the decision --
         m.d.sync += [getattr(self, name).eq(bit) for name, bit in picked.items()]
         return m

@@ -16,7 +16,8 @@ from hdl.array import ArrayDatapath, read_groups
 from hdl.bus_tree import (COUNTER_INPUTS, REPLICA_ATTRS, BusStage, cluster_order, delayed,
                           fan_out, tree_fanout, tree_levels)
 from hdl.links import ControlBus
-from hdl.params import ARRAY_READ_STAGES, BUS_TREE_FANOUT, HOST_PORT_LATENCY, HarmonicConfig
+from hdl.params import (ARRAY_READ_STAGES, BUS_TREE_FANOUT, BUS_TREE_REACH, FLAG_OR_FANIN,
+                        HOST_PORT_LATENCY, WINDOW_TREE_MIN_STAGES, HarmonicConfig)
 
 CONFIG = HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(1, 1), pmax=16, schedule=(8,))
 
@@ -166,16 +167,42 @@ def test_fan_out_delays_every_leaf_by_the_stages(stages):
 
 
 @pytest.mark.parametrize("array, clusters, stages", [
-    ((12, 18), 12, 1), ((12, 24), 16, 1), ((6, 54), 18, 2), ((24, 36), 48, 2),
-    ((48, 96), 256, 2), ((66, 72), 264, 3),
+    # Up to 16 clusters and a half-perimeter up to BUS_TREE_REACH: one level.
+    ((12, 18), 12, 1), ((12, 24), 16, 1),
+    # 2x9 and 8x6 clusters: 11 and 14 clusters of half-perimeter, two levels.
+    ((6, 54), 18, 2), ((24, 36), 48, 2),
+    # 10x12 clusters: 120 are two levels by the fan-out, 22 clusters of half-perimeter three.
+    ((30, 72), 120, 3),
+    # 16x16 and the paper's 22x12: the reach gives 4 and 5, more than the fan-out's 2 and 3.
+    ((48, 96), 256, 4), ((66, 72), 264, 5),
+    # A row of 16 clusters: one level by the fan-out, three by the reach (17 clusters).
+    ((3, 96), 16, 3),
 ])
 def test_tree_depth_follows_the_clusters(array, clusters, stages):
     config = HarmonicConfig(array=array, cluster=(3, 6), blocks=(1, 1), pmax=16, schedule=(8,))
     assert config.n_clusters == clusters and config.BUS_TREE_STAGES == stages
+    assert stages == max(-(-sum(config.cluster_grid) // BUS_TREE_REACH),
+                         next(s for s in range(1, 9) if BUS_TREE_FANOUT ** s >= clusters))
     assert config.BUS_LATENCY == 1 + stages
     assert config.ARRAY_PORT_LATENCY == stages + HOST_PORT_LATENCY + ARRAY_READ_STAGES
     assert config.HOST_READ_LATENCY == config.ARRAY_PORT_LATENCY + 1
     assert max(tree_levels(clusters, stages)[0], tree_fanout(clusters, stages)) <= BUS_TREE_FANOUT
+    # The Early/Cvg trees and the window's trees are at least as deep.
+    assert config.flag_latency == 1 + config.flag_tree_stages
+    assert config.flag_tree_stages == max(stages, 1 if clusters <= FLAG_OR_FANIN else 2 if
+                                          clusters <= FLAG_OR_FANIN ** 2 else 3)
+    window = max(WINDOW_TREE_MIN_STAGES, stages)
+    assert config.WINDOW_TREE_STAGES == window
+    assert config.SELECT_LATENCY == 1 + window
+    assert config.POSITION_LATENCY == 3 + window
+    assert config.WINDOW_LATENCY == 3 + window
+
+
+def test_one_cluster_has_no_flag_tree():
+    """One cluster: its register is the Early/Cvg flag (one cycle), the trees one level."""
+    config = HarmonicConfig(array=(3, 6), cluster=(3, 6), blocks=(1, 1), pmax=8)
+    assert config.flag_tree_stages == 0 and config.flag_latency == 1
+    assert config.BUS_TREE_STAGES == 1
 
 
 def test_datapath_builds_the_tree_for_two_levels():
@@ -213,12 +240,13 @@ def test_read_groups_check_the_grid():
 
 
 def test_datapath_reads_back_to_back_through_the_masked_groups():
-    """36 clusters in 9 groups of 2x2, two tree levels: a write to every cluster, then a read
+    """36 clusters in 9 groups of 2x2, three tree levels (2x18 clusters: 20 of half-perimeter,
+    BUS_TREE_REACH): a write to every cluster, then a read
     of a different cluster and address every cycle, each answered ARRAY_PORT_LATENCY cycles
     later with that cluster's word (no select copy per group is left in the netlist)."""
     config = HarmonicConfig(array=(6, 108), cluster=(3, 6), blocks=(1, 1), pmax=16,
                             schedule=(8,))
-    assert config.cluster_grid == (2, 18) and config.BUS_TREE_STAGES == 2
+    assert config.cluster_grid == (2, 18) and config.BUS_TREE_STAGES == 3
     assert len(read_groups(*config.cluster_grid)) == 9
     dut = ArrayDatapath(config)
     n, latency = config.n_clusters, config.ARRAY_PORT_LATENCY

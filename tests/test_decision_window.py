@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.params import SELECT_LATENCY, HarmonicConfig
-from hdl.window import WINDOW_LATENCY, Window
+from hdl.params import HarmonicConfig
+from hdl.window import Window
 
 CONFIGS = [
     HarmonicConfig(array=(6, 12), cluster=(3, 6), blocks=(1, 2), pmax=12),
@@ -17,6 +17,9 @@ CONFIGS = [
     # groups of 5, the last group short of none; 4 groups).
     HarmonicConfig(array=(3, 6), cluster=(3, 6), blocks=(1, 1), pmax=8),
     HarmonicConfig(array=(15, 24), cluster=(3, 6), blocks=(1, 1), pmax=8),
+    # A row of 16 clusters: half-perimeter 17, so three levels of trees (BUS_TREE_REACH),
+    # a select latency of 4 and a window latency of 6.
+    HarmonicConfig(array=(3, 96), cluster=(3, 6), blocks=(1, 1), pmax=8),
 ]
 
 
@@ -27,9 +30,9 @@ def golden(padded, y, x):
 
 
 def rtl_run(config, frames, positions):
-    """Present ``frames[t]`` (padded bit matrices) at cycle t; read the outputs WINDOW_LATENCY
-    cycles later. The selects are set SELECT_LATENCY cycles before the first frame (the
-    registers between ``x``, ``y`` and stage 1)."""
+    """Present ``frames[t]`` (padded bit matrices) at cycle t; read the outputs
+    ``config.WINDOW_LATENCY`` cycles later. The selects are set ``config.SELECT_LATENCY``
+    cycles before the first frame (the registers between ``x``, ``y`` and stage 1)."""
     dut = Window(config)
     R, C = config.array
     got = []
@@ -38,9 +41,9 @@ def rtl_run(config, frames, positions):
         for (y, x), frames_here in zip(positions, frames):
             ctx.set(dut.x, x)
             ctx.set(dut.y, y)
-            await ctx.tick().repeat(SELECT_LATENCY)
+            await ctx.tick().repeat(config.SELECT_LATENCY)
             outs = []
-            for t in range(len(frames_here) + WINDOW_LATENCY):
+            for t in range(len(frames_here) + config.WINDOW_LATENCY):
                 if t < len(frames_here):
                     f = frames_here[t]
                     ctx.set(dut.bits, int("".join(str(b) for b in f[1:-1, 1:-1].ravel()[::-1]), 2))
@@ -48,7 +51,7 @@ def rtl_run(config, frames, positions):
                     ctx.set(dut.south, int("".join(str(b) for b in f[-1, 1:-1][::-1]), 2))
                     ctx.set(dut.west, int("".join(str(b) for b in f[1:-1, 0][::-1]), 2))
                     ctx.set(dut.east, int("".join(str(b) for b in f[1:-1, -1][::-1]), 2))
-                if t >= WINDOW_LATENCY:
+                if t >= config.WINDOW_LATENCY:
                     outs.append([ctx.get(getattr(dut, d)) for d in "hnesw"])
                 await ctx.tick()
             got.append(outs)
@@ -61,7 +64,7 @@ def rtl_run(config, frames, positions):
 
 
 @pytest.mark.parametrize("config", CONFIGS, ids=["6x12", "9x12_clusters_3x4", "3x6_one_cluster",
-                                                  "15x24_20_clusters"])
+                                                  "15x24_20_clusters", "3x96_three_levels"])
 def test_window_picks_the_robots_streams(config):
     R, C = config.array
     rng = np.random.default_rng(7)

@@ -42,8 +42,7 @@ import numpy as np
 from hdl.control import EVENT_FIFO_DEPTH
 from hdl.decision import DECISION_LATENCY
 from hdl.params import (CLOCK_MHZ, EVENT_CYCLE_DELAY, EVENT_LATENCY, POSITION_FRACTION,
-                        POSITION_LATENCY, HarmonicConfig)
-from hdl.top import WINDOW_LATENCY
+                        HarmonicConfig)
 from sim import golden
 from sim.golden import bignum
 from sim.golden.decision import decide, position
@@ -68,7 +67,7 @@ def decision_read(config: HarmonicConfig) -> int:
     cycles after the first, ``done`` ``DECISION_LATENCY`` cycles after it, then one cycle for
     the top's result register, which holds the count, ``DECISION`` and ``DIRECTION`` alike
     (held against the design by ``tests/test_run.py``)."""
-    return config.BUS_LATENCY + WINDOW_LATENCY + DECISION_LATENCY
+    return config.BUS_LATENCY + config.WINDOW_LATENCY + DECISION_LATENCY
 
 
 def output_read(config: HarmonicConfig) -> int:
@@ -97,8 +96,8 @@ EVENT_PUSH = EVENT_CYCLE_DELAY
 def position_use(config: HarmonicConfig) -> int:
     """A position written (``ROBOT_Y``, the second write) in cycle ``c`` is used by the passes
     that start (FSM counter ``S``) after ``c + position_use``: their nodes send the first bit
-    in ``S + BUS_LATENCY``, and the window sees the write from ``c + POSITION_LATENCY`` on."""
-    return POSITION_LATENCY - config.BUS_LATENCY - 1
+    in ``S + BUS_LATENCY``, and the window sees the write from ``c + config.POSITION_LATENCY`` on."""
+    return config.POSITION_LATENCY - config.BUS_LATENCY - 1
 
 
 #: Most animation frames kept.
