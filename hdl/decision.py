@@ -17,8 +17,10 @@ Stream (``p`` cycles, ``k = 0 .. p-1``)
     signs come with the last borrow), so every difference ``X`` keeps a snapshot ``S_X`` of
     all four windows, taken at every cycle ``k < bits`` and at every later cycle in which
     ``dX`` has a 1 bit; a 12-bit relation ``later[X][Y]`` (snapshot ``S_X`` is at least as
-    recent as ``S_Y``) tells which snapshot is the latest. Storage: ``4 * bits`` window bits
-    and ``16 * bits`` snapshot bits, independent of ``p`` (the paper's module grows as 3p).
+    recent as ``S_Y``) tells which snapshot is the latest. A snapshot is written a cycle
+    after it is taken, from the windows' registers and a register of its enable. Storage:
+    ``4 * bits`` window bits and ``16 * bits`` snapshot bits, independent of ``p`` (the
+    paper's module grows as 3p).
 Stage 1 (cycle ``p``)
     ``dX`` is positive when its final borrow is 0 and some bit was 1. The winning snapshot
     is the latest one among the positive differences (registered, one flag per snapshot).
@@ -227,8 +229,15 @@ class Decision(wiring.Component):
                     positive[X].eq(~borrow_next & nonzero_next),
                     window[X].eq(window_next[X]),
                 ]
-            with m.If(snap[X]):
-                m.d.sync += [snapshot[X][Y].eq(window_next[Y]) for Y in _NEIGHBOURS]
+            # The snapshot a cycle late, from the windows' registers (which hold what
+            # `window_next` was) and a register of the enable: `snap` drives only `later`
+            # and this register, not 60 flip-flop enables (30x72: the stream -> `diff` ->
+            # `snap_S` -> a snapshot's enable, 8.95 ns with 4.99 ns on that one net). The
+            # last one lands at the end of cycle p, before stage 2 reads them in p + 1.
+            snap_q = Signal(name=f"snap_q_{X}")
+            m.d.sync += snap_q.eq(snap[X])
+            with m.If(snap_q):
+                m.d.sync += [snapshot[X][Y].eq(window[Y]) for Y in _NEIGHBOURS]
 
         for (X, Y), rel in later.items():
             with m.If(snap[X]):
