@@ -23,7 +23,8 @@ from amaranth.hdl import Cat, Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.bus_tree import BusStage, check_grid, cluster_order, delayed, fan_out, tree_parents
+from hdl.bus_tree import (BusStage, check_grid, cluster_order, delayed, fan_in, fan_out,
+                          tree_parents)
 from hdl.cluster import Cluster, ClusterInstance
 from hdl.control import COUNTER_WIDTHS, STATUS, Control
 from hdl.links import ArrayHostLink, ControlBus, join_edges
@@ -238,24 +239,14 @@ class ArrayDatapath(wiring.Component):
         # into the control's next state. One register per cluster, then `flag_tree_stages`
         # levels of at most FLAG_OR_FANIN inputs, each over a run of the trees' order (its
         # clusters lie together): `flag_latency` cycles, which the control waits for.
-        levels = self.config.flag_tree_stages
-        up_tree = tree_parents(len(flat), levels) if levels else []
         for name in ("changed", "stuck"):
             level = []
             for t, k in enumerate(order):
                 reg = Signal(name=f"{name}_or_0_{t}")
                 m.d.sync += reg.eq(getattr(flat[k], name))
                 level.append(reg)
-            stage = 1
-            # The bus tree's wiring read upwards: a register ORs the copies it would feed.
-            for parents in reversed(up_tree):
-                regs = [Signal(name=f"{name}_or_{stage}_{i}") for i in range(max(parents) + 1)]
-                for i, reg in enumerate(regs):
-                    group = [v for v, up in zip(level, parents) if up == i]
-                    m.d.sync += reg.eq(Cat(*group).any())
-                level, stage = regs, stage + 1
-            assert stage == self.config.flag_latency
-            m.d.comb += getattr(self, name).eq(level[0])
+            root = fan_in(m, level, name=f"{name}_or", stages=self.config.flag_tree_stages)
+            m.d.comb += getattr(self, name).eq(root)
         return m
 
 

@@ -27,6 +27,9 @@ equivalent register removal), which would rebuild the one chip-wide net. They ca
 
 from __future__ import annotations
 
+from functools import reduce
+from operator import or_
+
 from amaranth.hdl import Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
@@ -35,7 +38,7 @@ from hdl.links import ControlBus
 from hdl.params import HarmonicConfig
 
 __all__ = ["REPLICA_ATTRS", "COUNTER_INPUTS", "delayed", "tree_fanout", "tree_levels", "tree_parents",
-           "check_grid", "cluster_order", "fan_out",
+           "check_grid", "cluster_order", "fan_out", "fan_in",
            "BusStage"]
 
 #: Attribute of the registers that must not be merged with their equal copies. XST honours
@@ -192,6 +195,39 @@ def fan_out(m: Module, value, leaves: int, *, name: str, stages: int,
             regs.append(reg)
         level = regs
     return level
+
+
+def fan_in(m: Module, values, *, name: str, stages: int):
+    """The OR of ``values`` through a tree of registers: :func:`fan_out`'s wiring read upwards.
+
+    Parameters
+    ----------
+    m : Module
+        Gets the registers, named ``{name}_{level}_{i}`` (level 1 next to the values).
+    values : list of Value
+        The leaves, in the tree's order (e.g. one per cluster, :func:`cluster_order`), all of
+        one shape.
+    stages : int
+        Depth of the tree (:func:`tree_levels`): the root is ``stages`` registers after the
+        values; 0 for one value, which is then returned as it is.
+
+    Returns
+    -------
+    Value
+        The root register: a register of a level ORs the copies it would feed in
+        :func:`fan_out`, so that each OR takes values that lie together.
+    """
+    if stages == 0:
+        if len(values) != 1:
+            raise ValueError(f"{len(values)} values need a tree of at least one stage")
+        return values[0]
+    level = list(values)
+    for j, parents in enumerate(reversed(tree_parents(len(level), stages)), start=1):
+        regs = [Signal.like(level[0], name=f"{name}_{j}_{i}") for i in range(max(parents) + 1)]
+        for i, reg in enumerate(regs):
+            m.d.sync += reg.eq(reduce(or_, [v for v, up in zip(level, parents) if up == i]))
+        level = regs
+    return level[0]
 
 
 class BusStage(wiring.Component):

@@ -41,15 +41,11 @@ come out ``config.WINDOW_LATENCY`` cycles after the nodes send them (:mod:`hdl.p
 
 from __future__ import annotations
 
-import math
-from functools import reduce
-from operator import or_
-
 from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from hdl.bus_tree import cluster_order, fan_out, tree_parents
+from hdl.bus_tree import cluster_order, fan_in, fan_out
 from hdl.params import HarmonicConfig
 from hdl.position import divmod_tables
 
@@ -190,16 +186,10 @@ class Window(wiring.Component):
                 taps.append(tap)
 
         # -- stages 3 ..: the OR of the taps, a tree over the clusters ----------------------
-        # The bus tree's wiring read upwards (hdl/bus_tree.py): a register ORs the taps, or
-        # the registers, it would feed, so that a group's taps lie together.
-        level = [taps[k] for k in order]
-        for stage, parents in enumerate(reversed(tree_parents(len(level),
-                                                              c.WINDOW_TREE_STAGES))):
-            regs = [Signal(5, name=f"window_or_{stage}_{g}") for g in range(max(parents) + 1)]
-            for g, reg in enumerate(regs):
-                m.d.sync += reg.eq(reduce(or_, [v for v, up in zip(level, parents) if up == g]))
-            level = regs
-        streams = level[0]
+        # The bus tree's wiring read upwards (hdl/bus_tree.py, fan_in): a register ORs the
+        # taps, or the registers, it would feed, so that a group's taps lie together.
+        streams = fan_in(m, [taps[k] for k in order], name="window_or",
+                         stages=c.WINDOW_TREE_STAGES)
         picked = dict(zip("hnesw", streams))
 
         # -- last stage: the streams registered again, for the placer to put by the decision --

@@ -4,6 +4,7 @@ copies that stay copies, the levels over the clusters."""
 import re
 import subprocess
 
+import numpy as np
 import pytest
 from amaranth.back import verilog
 from amaranth.hdl import Cat, Module, Signal
@@ -14,7 +15,7 @@ from amaranth.sim import Simulator
 from gen.timing import KEEP_REPLICAS, ToolNotFoundError, find_tool
 from hdl.array import ArrayDatapath, read_groups
 from hdl.bus_tree import (COUNTER_INPUTS, REPLICA_ATTRS, BusStage, cluster_order, delayed,
-                          fan_out, tree_fanout, tree_levels)
+                          fan_in, fan_out, tree_fanout, tree_levels)
 from hdl.links import ControlBus
 from hdl.params import (ARRAY_READ_STAGES, BUS_TREE_FANOUT, BUS_TREE_REACH, FLAG_OR_FANIN,
                         HOST_PORT_LATENCY, WINDOW_TREE_MIN_STAGES, HarmonicConfig)
@@ -135,6 +136,41 @@ def test_tree_checks_its_arguments():
         tree_fanout(4, -1)
     with pytest.raises(ValueError, match="non-negative integer, not 2.0"):
         BusStage(CONFIG, stages=2.0)
+
+
+@pytest.mark.parametrize("leaves, stages", [(1, 0), (1, 2), (12, 1), (12, 2), (13, 3), (64, 9)])
+def test_fan_in_ors_every_leaf_stages_cycles_later(leaves, stages):
+    """The root is the OR of the leaves `stages` cycles before, whatever the leaves' pattern
+    (64 leaves in 9 levels: a chain above the tree where 2 ** 6 already holds them)."""
+    m = Module()
+    values = [Signal(3, name=f"v{k}") for k in range(leaves)]
+    toggle = Signal()
+    m.d.sync += toggle.eq(~toggle)      # a clock domain even when the tree has no register
+    root = fan_in(m, values, name="or", stages=stages)
+    rng = np.random.default_rng(leaves * 10 + stages)
+    frames = [[int(v) if rng.random() < 0.2 else 0 for v in rng.integers(0, 8, leaves)]
+              for _ in range(16)]
+
+    async def bench(ctx):
+        for t, frame in enumerate(frames):
+            for sig, v in zip(values, frame):
+                ctx.set(sig, v)
+            if t >= stages:
+                want = 0
+                for v in frames[t - stages]:
+                    want |= v
+                assert ctx.get(root) == want
+            await ctx.tick()
+
+    sim = Simulator(m)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+
+
+def test_fan_in_needs_a_tree_for_more_than_one_value():
+    with pytest.raises(ValueError, match="2 values need a tree"):
+        fan_in(Module(), [Signal(), Signal()], name="or", stages=0)
 
 
 @pytest.mark.parametrize("stages", [0, 1, 2, 3])
