@@ -143,13 +143,14 @@ class Border(wiring.Component):
                          name="border_ctrl", stages=self.stages, leaf=leaf)
         aw = c.address_width
 
-        for s_, (side, length_attr, source, _) in enumerate(SIDES):
+        copies = iter(copies)                   # in the order of `rams`
+        for side, length_attr, source, _ in SIDES:
             length = getattr(c, length_attr)
             out_bits = []
             self.memories[side] = []
             src_now = getattr(self, source)
             for k in range(-(-length // RAM_WIDTH)):
-                copy = copies[rams.index((s_, k))]
+                copy = next(copies)
                 waddr_now, we_now = copy[:aw], copy[aw]
                 raddr_k, bit_k, clear_k = copy[wide:wide + aw], copy[wide + aw], copy[-1]
                 lo, hi = k * RAM_WIDTH, min(length, (k + 1) * RAM_WIDTH)

@@ -109,6 +109,14 @@ BUS_TREE_REACH = 8
 WINDOW_TREE_MIN_STAGES = 2
 
 
+def _levels(leaves: int, fanout: int) -> int:
+    """The fewest levels of a tree with fan-out ``fanout`` over ``leaves`` leaves."""
+    levels = 0
+    while fanout ** levels < leaves:
+        levels += 1
+    return levels
+
+
 def arithmetic_schedule(pmax: int, levels: int = DEFAULT_LEVELS,
                         minimum: int = MIN_PRECISION) -> tuple[int, ...]:
     """The paper's arithmetic schedule ``p_i = i * pmax / T``, rounded up.
@@ -331,11 +339,8 @@ class HarmonicConfig:
         :data:`BUS_TREE_FANOUT`, and at least ``ceil((rows + cols) / BUS_TREE_REACH)`` for
         the rows x cols cluster grid: 1 at 4x3 clusters, 2 at 8x6, 3 at 10x12, 5 at the
         paper's 22x12."""
-        stages = 1
-        while BUS_TREE_FANOUT ** stages < self.n_clusters:
-            stages += 1
         reach = -(-sum(self.cluster_grid) // BUS_TREE_REACH)
-        return max(stages, reach)
+        return max(1, _levels(self.n_clusters, BUS_TREE_FANOUT), reach)
 
     @property
     def WINDOW_TREE_STAGES(self) -> int:
@@ -409,10 +414,7 @@ class HarmonicConfig:
         its register lies by them). None for one cluster."""
         if self.n_clusters == 1:
             return 0
-        stages = 0
-        while FLAG_OR_FANIN ** stages < self.n_clusters:
-            stages += 1
-        return max(stages, self.BUS_TREE_STAGES)
+        return max(_levels(self.n_clusters, FLAG_OR_FANIN), self.BUS_TREE_STAGES)
 
     @property
     def block_decide_cycles(self) -> int:
