@@ -166,16 +166,20 @@ class EventEngine(wiring.Component):
         first_value_word = Signal(range(c.pmax + 1))
         m.d.sync += first_value_word.eq(c.pmax - self.precision)
         upper = word >= first_value_word        # a bit of the value at precision p
+        # The new bit of word `word`, as a register taken a cycle ahead of the write: `word`
+        # changes only with a write and writes are two cycles apart (the comparison, the
+        # command's case and the merge in one cycle were the 12x18 design's critical path,
+        # 7.1 ns over 7 LUT levels from `first_value_word` into `wdata`).
         pattern = Signal()
         with m.Switch(kind):
             with m.Case(EVENT_CODES["set_goal"]):
-                m.d.comb += pattern.eq(1)
+                m.d.sync += pattern.eq(1)
             with m.Case(EVENT_CODES["set_obstacle"]):
-                m.d.comb += pattern.eq(is_flag)
+                m.d.sync += pattern.eq(is_flag)
             with m.Case(EVENT_CODES["clear_goal"]):
-                m.d.comb += pattern.eq(~is_flag & upper)
+                m.d.sync += pattern.eq(~is_flag & upper)
             with m.Case(EVENT_CODES["clear_obstacle"]):
-                m.d.comb += pattern.eq(0)
+                m.d.sync += pattern.eq(0)
 
         # -- the sequence (module docstring, Timing): cycle t of the event -----------------
         # The RAM sees at t + 1 + d what is set at t. Reads are set at even t, writes at odd
