@@ -99,9 +99,11 @@ BUS_TREE_FANOUT = 16
 #: path; at 10x12 (30x72) two levels gave 70.6 MHz, with 9.1-12.3 ns on one net from the
 #: port tree's root to a first-level copy up to 94 tiles away; three levels of every tree
 #: over the clusters took them all off the critical paths (93.5 to 111.7 MHz, the paths then
-#: inside a cluster, the decision and a read group). 8 clusters a level is what held at all
-#: three sizes.
-BUS_TREE_REACH = 8
+#: inside a cluster, the decision and a read group), but left roots' first hops of 60 tiles
+#: and more (the host port's, the window's selects); 7 clusters a level gives 30x72 four
+#: levels (seeds 1 and 2 placed at 106.9 / 100.4 MHz by estimate against 93.7 / 86.5 at
+#: three; ``docs/architecture.md``) and keeps one level at 4x3 and two at 8x6.
+BUS_TREE_REACH = 7
 #: Levels the decision window's trees (its selects' copies, its OR over the taps,
 #: ``hdl/window.py``) keep at least, however small the array: two, a row of clusters' copy
 #: and a cluster's, and two levels of OR, as at every size before the trees followed
@@ -337,7 +339,7 @@ class HarmonicConfig:
         node or RAM; the Early/Cvg OR trees have as many levels above the clusters' registers
         and the window's trees at least as many. The fewest levels whose fan-out is at most
         :data:`BUS_TREE_FANOUT`, and at least ``ceil((rows + cols) / BUS_TREE_REACH)`` for
-        the rows x cols cluster grid: 1 at 4x3 clusters, 2 at 8x6, 3 at 10x12, 5 at the
+        the rows x cols cluster grid: 1 at 4x3 clusters, 2 at 8x6, 4 at 10x12, 5 at the
         paper's 22x12."""
         reach = -(-sum(self.cluster_grid) // BUS_TREE_REACH)
         return max(1, _levels(self.n_clusters, BUS_TREE_FANOUT), reach)

@@ -204,13 +204,13 @@ def test_fan_out_delays_every_leaf_by_the_stages(stages):
 
 @pytest.mark.parametrize("array, clusters, stages", [
     # Up to 16 clusters and a half-perimeter up to BUS_TREE_REACH: one level.
-    ((12, 18), 12, 1), ((12, 24), 16, 1),
-    # 2x9 and 8x6 clusters: 11 and 14 clusters of half-perimeter, two levels.
-    ((6, 54), 18, 2), ((24, 36), 48, 2),
-    # 10x12 clusters: 120 are two levels by the fan-out, 22 clusters of half-perimeter three.
-    ((30, 72), 120, 3),
-    # 16x16 and the paper's 22x12: the reach gives 4 and 5, more than the fan-out's 2 and 3.
-    ((48, 96), 256, 4), ((66, 72), 264, 5),
+    ((12, 18), 12, 1), ((9, 24), 12, 1),
+    # 4x4, 2x9 and 8x6 clusters: 8, 11 and 14 clusters of half-perimeter, two levels.
+    ((12, 24), 16, 2), ((6, 54), 18, 2), ((24, 36), 48, 2),
+    # 10x12 clusters: 120 are two levels by the fan-out, 22 clusters of half-perimeter four.
+    ((30, 72), 120, 4),
+    # 16x16 and the paper's 22x12: the reach gives 5, more than the fan-out's 2 and 3.
+    ((48, 96), 256, 5), ((66, 72), 264, 5),
     # A row of 16 clusters: one level by the fan-out, three by the reach (17 clusters).
     ((3, 96), 16, 3),
 ])
