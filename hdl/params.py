@@ -101,8 +101,8 @@ BUS_TREE_FANOUT = 16
 #: over the clusters took them all off the critical paths (93.5 to 111.7 MHz, the paths then
 #: inside a cluster, the decision and a read group), but left roots' first hops of 60 tiles
 #: and more (the host port's, the window's selects); 7 clusters a level gives 30x72 four
-#: levels (seeds 1 and 2 placed at 106.9 / 100.4 MHz by estimate against 93.7 / 86.5 at
-#: three; ``docs/architecture.md``) and keeps one level at 4x3 and two at 8x6.
+#: levels (118.2 / 114.4 / 115.4 MHz on seeds 1-3 against 93.5 / 98.5 / 105.1 at three;
+#: ``docs/architecture.md``) and keeps one level at 4x3, two at 8x6 and five at 22x12.
 BUS_TREE_REACH = 7
 #: Levels the decision window's trees (its selects' copies, its OR over the taps,
 #: ``hdl/window.py``) keep at least, however small the array: two, a row of clusters' copy
