@@ -89,9 +89,12 @@ synth-top: $(STAMP)
 	$(PY) -m gen.area --verilog build/default/top.v --top top --out build/default
 
 # nextpnr-ecp5 (LFE5U-85F) place and route of the whole design at two sizes (gen/timing.py,
-# DESIGN_SIZES), seeds one after the other; the tables go to build/timing/timing.{json,md}.
+# DESIGN_SIZES); the tables go to build/timing/timing.{json,md}.
 TIMING_SIZES ?= small,large
 TIMING_SEEDS ?= 1,2,3
+# Seeds placed and routed at once: 1, one after the other (a large-size seed takes a core,
+# several GiB and 15 to 25 minutes); 2 on this project's two-core machines halves the wait.
+TIMING_JOBS ?= 1
 # The router, placer and floorplan: empty, each size's of gen/timing.py's DESIGN_FLOWS (small:
 # static placer and router1; medium and large: HeAP, router2 and the floorplan below).
 # nextpnr's router: router1 or router2.
@@ -108,7 +111,7 @@ TIMING_PLACER ?=
 # freely by nextpnr
 TIMING_FLOORPLAN ?=
 timing: $(STAMP)
-	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) \
+	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) --jobs $(TIMING_JOBS) \
 		$(if $(TIMING_ROUTER),--router $(TIMING_ROUTER)) \
 		$(if $(TIMING_PLACER),--placer $(TIMING_PLACER)) \
 		$(if $(filter yes,$(TIMING_FLOORPLAN)),--floorplan) \

@@ -492,11 +492,12 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
                   timeout: float | None = None, progress=None,
                   router: str | None = None, ram_output_registers: bool = True,
                   speed: int | None = None, density: float | None = None,
-                  placer: str | None = None, floorplan: bool | None = None) -> dict:
+                  placer: str | None = None, floorplan: bool | None = None,
+                  jobs: int = 1) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
-    Seeds run one after the other (``jobs=1``): a whole-design run takes minutes and the
-    machines are shared. Netlists, reports and logs stay in ``out_dir/<size>/``. ``router``,
+    Seeds run one after the other unless ``jobs`` says how many at once: a large-size seed
+    takes 15 to 25 minutes and several GiB, and the machines are shared. Netlists, reports and logs stay in ``out_dir/<size>/``. ``router``,
     ``placer`` and ``floorplan`` (the cluster RAMs at sites in the array's order,
     :mod:`gen.floorplan`) are each size's of :data:`DESIGN_FLOWS` where ``None``.
 
@@ -522,7 +523,7 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
         if progress is not None:
             progress(f"{name}: {config.describe()}: synthesis and {len(seeds)} seed(s)")
         result = estimate_fmax(src, "top", family="ecp5", seeds=seeds, freq_mhz=freq_mhz,
-                               work_dir=work, jobs=1, timeout=timeout,
+                               work_dir=work, jobs=jobs, timeout=timeout,
                                router=router or flow["router"],
                                ram_output_registers=ram_output_registers, speed=speed,
                                density=density, placer=placer or flow["placer"],
@@ -565,12 +566,14 @@ def _design_main(args) -> int:
     if not args.out:
         raise ValueError("--design needs --out DIR")
     sizes = [s.strip() for s in args.design.split(",") if s.strip()]
+    if args.jobs < 1:
+        raise ValueError(f"--jobs must be at least 1, not {args.jobs}")
     results = design_timing(sizes, args.out, seeds=seeds, freq_mhz=args.freq,
                             progress=lambda text: print(text, flush=True),
                             router=args.router,
                             ram_output_registers=not args.no_ram_output_registers,
                             speed=args.speed, density=args.density, placer=args.placer,
-                            floorplan=args.floorplan)
+                            floorplan=args.floorplan, jobs=args.jobs)
     out = Path(args.out)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "timing.md").write_text(design_table(results))
@@ -612,6 +615,9 @@ def main(argv=None) -> int:
                         help="with --design: the cluster RAMs at DP16KD sites in the array's "
                              "order (gen/floorplan.py), or (--no-floorplan) placed freely; "
                              "default each size's, DESIGN_FLOWS")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="with --design: seeds placed and routed at once (default 1; a "
+                             "large-size seed takes a core and several GiB)")
     parser.add_argument("--json", help="also write the result as JSON to this file")
     args = parser.parse_args(argv)
     try:

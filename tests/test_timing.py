@@ -194,6 +194,12 @@ def test_design_command_leaves_the_flow_to_the_size_unless_told(monkeypatch, tmp
         "router1", "static", False)
     assert timing.main(["--design", "small", "--out", str(tmp_path), "--floorplan"]) == 0
     assert told[2]["floorplan"] is True
+    # Seeds one after the other unless told; no seed at a time is an error, not a hang.
+    assert told[0]["jobs"] == 1
+    assert timing.main(["--design", "small", "--out", str(tmp_path), "--jobs", "2"]) == 0
+    assert told[3]["jobs"] == 2
+    assert timing.main(["--design", "small", "--out", str(tmp_path), "--jobs", "0"]) == 2
+    assert len(told) == 4
 
 
 @pytest.mark.slow
