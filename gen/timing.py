@@ -43,11 +43,11 @@ from pathlib import Path
 from gen.bram_outreg import absorb_output_registers
 from gen.floorplan import cluster_ram_sites, constrain_cluster_rams
 from hdl.bus_tree import REPLICA_ATTRS
-from hdl.emit import design_verilog
+from hdl.emit import CLUSTER_MODULE, design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
 __all__ = ["FAMILIES", "DESIGN_SIZES", "DESIGN_FLOWS", "ROUTERS", "PLACERS", "ToolNotFoundError",
-           "TimingError", "find_tool", "silent_failure", "critical_path", "estimate_fmax", "design_timing",
+           "TimingError", "synth_script", "find_tool", "silent_failure", "critical_path", "estimate_fmax", "design_timing",
            "design_table", "format_table", "main"]
 
 #: Per family: Yosys synthesis command, nextpnr tool, default device option and package, and
@@ -110,6 +110,17 @@ KEEP_REPLICAS = "proc; " + "; ".join(
     f"setattr -set keep 1 a:{key}={value} %ci1:+$dff[Q] t:$dff %i"
     for key, value in REPLICA_ATTRS.items())
 
+#: Yosys command, run after reading a design: the node's parts (its three full adders, Stable
+#: and Maximum: :mod:`hdl.serial`, :mod:`hdl.node`) keep their hierarchy, as every module does
+#: in the Virtex-4 flow (``make synth``), so that each is mapped alone. ``synth_ecp5``
+#: flattens by default, and ABC then merged a node's adder, carries and flags into 5- and
+#: 6-input functions of two to four LUT4 and PFUMX each, which read a neighbour's bit in up
+#: to eight LUT4: a 3x6 cluster was 378 LUT4, 130 PFUMX and 37 L6MUX21, and a node's send
+#: register drove 33 sinks (the 30x72 design's failing paths were mostly those nets, 4.5 ns
+#: into a neighbour's adder); with its parts kept, 269 LUT4 and 4 PFUMX (December 2026).
+#: A design without the cluster module matches nothing and is synthesised as before.
+KEEP_NODE_PARTS = f"setattr -mod -set keep_hierarchy 1 {CLUSTER_MODULE}.node_*.*"
+
 
 class ToolNotFoundError(RuntimeError):
     """A synthesis or place-and-route tool is not installed."""
@@ -117,6 +128,15 @@ class ToolNotFoundError(RuntimeError):
 
 class TimingError(RuntimeError):
     """Synthesis or place and route failed."""
+
+
+def synth_script(sources, top: str, family: str, netlist: str) -> str:
+    """The Yosys commands that synthesise ``sources`` for ``family`` into ``netlist``: read
+    them, keep the bus's copies apart (:data:`KEEP_REPLICAS`) and the node's parts whole
+    (:data:`KEEP_NODE_PARTS`), then the family's ``synth_*`` pass with a JSON netlist."""
+    return ("; ".join(f"read_verilog -sv {name}" for name in sources)
+            + f"; {KEEP_REPLICAS}; {KEEP_NODE_PARTS}; {FAMILIES[family]['synth']} -top {top} "
+              f"-json {netlist}")
 
 
 def find_tool(tool: str) -> list[str]:
@@ -366,8 +386,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
             shutil.copyfile(src, work / name)
             names.append(name)
         netlist = f"{top}_{family}.json"
-        script = ("; ".join(f"read_verilog -sv {n}" for n in names)
-                  + f"; {KEEP_REPLICAS}; {fam['synth']} -top {top} -json {netlist}")
+        script = synth_script(names, top, family, netlist)
         synth_s = _run([*yosys, "-q", "-l", f"{top}_{family}_yosys.log", "-p", script],
                        work, work / f"{top}_{family}_yosys.out", "Yosys synthesis", timeout, keep)
         packed = floorplan = None

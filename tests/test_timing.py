@@ -1,7 +1,10 @@
 """Tests of gen.timing: the open-tool fmax stand-in (Yosys + nextpnr)."""
 
 
+import json
+import subprocess
 import sys
+from collections import Counter as Tally
 
 import pytest
 from amaranth.back import verilog
@@ -12,6 +15,8 @@ from amaranth.lib.wiring import In, Out
 from gen import timing
 from gen.timing import ToolNotFoundError, estimate_fmax, find_tool
 from hdl.border import border_rams
+from hdl.emit import CLUSTER_MODULE, cluster_verilog
+from hdl.params import HarmonicConfig
 
 
 def tools_missing(family):
@@ -271,3 +276,33 @@ def test_a_seed_that_fails_leaves_the_others(counter_v, monkeypatch):
     monkeypatch.setattr(timing, "_run", every_seed_fails)
     with pytest.raises(timing.TimingError, match="no seed placed and routed"):
         estimate_fmax(counter_v, "counter", seeds=(1, 2), jobs=1)
+
+
+def test_synthesis_keeps_the_node_parts_whole(tmp_path):
+    # The script `make timing` and the board build run: every node's three full adders stay
+    # modules of two LUT4 (s, carry), Stable and Maximum too, so a neighbour's bit feeds two
+    # LUT4 of an adder, not the wide functions ABC builds from a flattened node.
+    try:
+        yosys = find_tool("yosys")
+    except ToolNotFoundError as exc:
+        pytest.skip(str(exc))
+    config = HarmonicConfig(array=(3, 6), blocks=(1, 1), pmax=16, schedule=(16,))
+    (tmp_path / "c.v").write_text(cluster_verilog(config))
+    script = timing.synth_script(["c.v"], CLUSTER_MODULE, "ecp5", "c.json")
+    assert "keep_hierarchy" in script
+    subprocess.run([*yosys, "-q", "-p", script], cwd=tmp_path, check=True, capture_output=True)
+    modules = json.loads((tmp_path / "c.json").read_text())["modules"]
+
+    def cells(name):
+        return Tally(cell["type"] for cell in modules[name]["cells"].values())
+
+    parts = [name for name in modules if name.startswith(f"{CLUSTER_MODULE}.node_")]
+    assert len(parts) == 18 * 5
+    for name in parts:
+        if "sum_fa" in name:
+            assert cells(name) == {"LUT4": 2}, name
+    top = cells(CLUSTER_MODULE)
+    lut4 = top["LUT4"] + sum(cells(name)["LUT4"] for name in parts)
+    # Flattened, the cluster was 368-378 LUT4 with 89-130 PFUMX (Yosys 0.71 / 0.23): wide
+    # functions of five and six inputs. Kept, 269-271 LUT4 and 4 PFUMX.
+    assert lut4 <= 290 and top["PFUMX"] <= 8 and top["DP16KD"] == 1
