@@ -112,10 +112,13 @@ class Border(wiring.Component):
         raddr, w_addr = self.ctrl.raddr, self.ctrl.waddr
         self.memories = {}
 
-        # Each side's write address and strobe, as the bus and the block give them now.
-        writes = []
+        # Each side's write strobe, as the bus and the block give it now. The slot a side
+        # writes belongs to the neighbouring block (di, dj) away, if it exists: its RAMs add
+        # that block's offset to their own copy of the bus's address, behind the tree, so the
+        # tree carries one address, not four, and no adder sits between the control's
+        # address register and the tree's first copies.
+        strobes, deltas = [], []
         for side, length_attr, source, (di, dj) in SIDES:
-            # The slot written belongs to the neighbouring block (di, dj) away, if it exists.
             if di > 0:
                 exists = self.block_row < br - 1
             elif di < 0:
@@ -124,36 +127,36 @@ class Border(wiring.Component):
                 exists = self.block_col < bc - 1
             else:
                 exists = self.block_col > 0
-            delta = (di * bc + dj) * c.words_per_block
-            # The clear pass zeroes this block's own slot; otherwise write the neighbour's.
-            shifted = (w_addr + Const(delta % RAM_DEPTH, c.address_width))[:c.address_width]
-            writes.append(Cat(Mux(self.clear, w_addr, shifted),
-                              node.write & (self.clear | self.write_en & exists)))
+            deltas.append((di * bc + dj) * c.words_per_block % RAM_DEPTH)
+            strobes.append(node.write & (self.clear | self.write_en & exists))
         # The RAMs around the array, side after side, each with its copy of the control
-        # (its side's write, the read address, the bit strobe, the clear), `stages` later.
+        # (the address, its side's write strobe, the read address, the bit strobe, the
+        # clear), `stages` later.
         rams = [(s_, k) for s_, (side, length_attr, _, _) in enumerate(SIDES)
                 for k in range(-(-getattr(c, length_attr) // RAM_WIDTH))]
-        wide = len(writes[0])
+        aw = c.address_width
 
         def leaf(t, up):
             side = rams[t][0]
-            return Cat(up[side * wide:(side + 1) * wide], up[4 * wide:])
+            return Cat(up[:aw], up[aw + side], up[aw + len(SIDES):])
 
-        copies = fan_out(m, Cat(*writes, raddr, node.bit, self.clear), len(rams),
+        copies = fan_out(m, Cat(w_addr, *strobes, raddr, node.bit, self.clear), len(rams),
                          name="border_ctrl", stages=self.stages, leaf=leaf)
-        aw = c.address_width
 
         copies = iter(copies)                   # in the order of `rams`
-        for side, length_attr, source, _ in SIDES:
+        for (side, length_attr, source, _), delta in zip(SIDES, deltas):
             length = getattr(c, length_attr)
             out_bits = []
             self.memories[side] = []
             src_now = getattr(self, source)
             for k in range(-(-length // RAM_WIDTH)):
                 copy = next(copies)
-                waddr_now, we_now = copy[:aw], copy[aw]
-                raddr_k, bit_k, clear_k = copy[wide:wide + aw], copy[wide + aw], copy[-1]
+                w_addr_k, we_now = copy[:aw], copy[aw]
+                raddr_k, bit_k, clear_k = copy[aw + 1:2 * aw + 1], copy[2 * aw + 1], copy[-1]
                 lo, hi = k * RAM_WIDTH, min(length, (k + 1) * RAM_WIDTH)
+                # The clear pass zeroes this block's own slot; otherwise write the neighbour's.
+                shifted = (w_addr_k + Const(delta, aw))[:aw]
+                waddr_now = Mux(clear_k, w_addr_k, shifted)
                 # Registered like the clusters' writes (WRITE_STAGES), data included, so the
                 # edge nodes' adders end at flip-flops, not at these RAMs.
                 stages = c.WRITE_STAGES
