@@ -42,6 +42,7 @@ from pathlib import Path
 
 from gen.bram_outreg import absorb_output_registers
 from gen.floorplan import cluster_ram_sites, constrain_cluster_rams
+from gen.slack import failing_kinds
 from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import CLUSTER_MODULE, design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
@@ -402,12 +403,13 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
 
         def pnr(seed):
             report = work / f"{top}_{family}_seed{seed}.json"
+            sdf = work / f"{top}_{family}_seed{seed}.sdf"
             cmd = [*nextpnr, f"--{device}", "--package", package, "--json", netlist,
                    "--freq", f"{freq_mhz:g}", "--seed", str(seed), "--router", router,
                    "--placer", placer,
                    *(["--speed", str(speed)] if speed is not None else []),
                    *(["--placer-heap-beta", f"{density:g}"] if density is not None else []),
-                   "--timing-allow-fail", "--report", report.name]
+                   "--timing-allow-fail", "--report", report.name, "--sdf", sdf.name]
             try:
                 seconds = _run(cmd, work, work / f"{top}_{family}_seed{seed}.log",
                                f"nextpnr-{family} (seed {seed})", timeout, keep)
@@ -422,9 +424,15 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
             if not clocks:
                 raise TimingError(f"nextpnr-{family} reported no clock for {top}: "
                                   f"does the design have registers on a clock?")
+            try:
+                # Every endpoint's slack from the routed delays (gen/slack.py): how many
+                # paths fail, and of which kinds, beside the one critical path.
+                slack = failing_kinds(sdf, freq_mhz)
+            except (ValueError, OSError):
+                slack = None
             return {"seed": seed, "fmax_mhz": min(clocks.values()), "clocks": clocks,
-                    "seconds": round(seconds, 2), "critical_path": critical_path(data)}, \
-                data.get("utilization", {})
+                    "seconds": round(seconds, 2), "critical_path": critical_path(data),
+                    "slack": slack}, data.get("utilization", {})
 
         workers = jobs or max(1, min(len(seeds), os.cpu_count() or 1))
         with ThreadPoolExecutor(max_workers=workers) as pool:
@@ -486,6 +494,11 @@ def format_table(result: dict) -> str:
                          f"{cp['end']}")
             if cp["sources"]:
                 lines.append("        through " + ", ".join(cp["sources"][:8]))
+        slack = run.get("slack")
+        if slack and slack["failing"]:
+            lines.append(f"        {slack['failing']:,} of {slack['endpoints']:,} endpoints "
+                         f"below target, most: " + "; ".join(
+                             f"{n} {a} -> {b}" for a, b, n in slack["kinds"][:3]))
     routed = len(result["runs"]) - len(result.get("failed_seeds", []))
     lines.append(f"range {result['fmax_min']:.1f} .. {result['fmax_max']:.1f} MHz, median "
                  f"{result['fmax_median']:.1f} MHz over {routed} seed(s)"

@@ -55,6 +55,10 @@ def test_fmax_ecp5_one_seed(counter_v, tmp_path):
     assert set(result["runs"][0]["clocks"]) == {"clk"}
     assert result["utilization"]["TRELLIS_FF"]["used"] >= 12
     assert (tmp_path / "counter_ecp5_seed1.json").is_file()
+    # Every endpoint timed from the SDF (gen/slack.py): the counter's 12 bits, none failing.
+    slack = result["runs"][0]["slack"]
+    assert slack["endpoints"] >= 12 and slack["failing"] == 0 and slack["kinds"] == []
+    assert 1e6 / (1e6 / 150 - slack["worst_slack_ps"]) == pytest.approx(fmax, rel=0.25)
 
 
 @pytest.mark.skipif(tools_missing("ecp5") is not None, reason=str(tools_missing("ecp5")))
