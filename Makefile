@@ -110,12 +110,17 @@ TIMING_PLACER ?=
 # yes: the cluster RAMs at DP16KD sites in the array's order (gen/floorplan.py); no: placed
 # freely by nextpnr
 TIMING_FLOORPLAN ?=
+# yes: the node's full adders, Stable and Maximum synthesised on their own (gen/timing.py,
+# KEEP_NODE_PARTS); no: flattened with the rest; empty: each size's of DESIGN_FLOWS
+TIMING_NODE_PARTS ?=
 timing: $(STAMP)
 	$(PY) -m gen.timing --design $(TIMING_SIZES) --seeds $(TIMING_SEEDS) --jobs $(TIMING_JOBS) \
 		$(if $(TIMING_ROUTER),--router $(TIMING_ROUTER)) \
 		$(if $(TIMING_PLACER),--placer $(TIMING_PLACER)) \
 		$(if $(filter yes,$(TIMING_FLOORPLAN)),--floorplan) \
 		$(if $(filter no,$(TIMING_FLOORPLAN)),--no-floorplan) \
+		$(if $(filter yes,$(TIMING_NODE_PARTS)),--node-parts) \
+		$(if $(filter no,$(TIMING_NODE_PARTS)),--no-node-parts) \
 		$(if $(TIMING_SPEED),--speed $(TIMING_SPEED)) \
 		$(if $(TIMING_DENSITY),--density $(TIMING_DENSITY)) --out build/timing
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from gen import simulate
 from gen.options import Staging, UsageError
-from gen.timing import KEEP_NODE_PARTS, KEEP_REPLICAS, ROUTERS, ToolNotFoundError, find_tool
+from gen.timing import KEEP_REPLICAS, ROUTERS, ToolNotFoundError, find_tool
 from hdl.board import BOARDS, BoardTop, clocks_per_bit, pll_dividers
 from hdl.emit import CLUSTER_MODULE, cluster_verilog
 from hdl.params import HarmonicConfig
@@ -146,10 +146,9 @@ def build_board(spec, out: Path, *, seed: int = 1, router: str = ROUTERS[0],
     platform = spec.platform()
     platform.add_file(f"{CLUSTER_MODULE}.v", cluster_verilog(spec.config))
     top = BoardTop(spec, cluster_module=CLUSTER_MODULE)
-    # The bus tree's copies stay copies (KEEP_REPLICAS, hdl/bus_tree.py), the node's parts
-    # stay whole (KEEP_NODE_PARTS, gen/timing.py), as in `make timing`.
+    # The bus tree's copies stay copies (KEEP_REPLICAS, hdl/bus_tree.py).
     plan = platform.build(top, name=NAME, build_dir=str(out), do_build=False,
-                          script_after_read=f"{KEEP_REPLICAS}; {KEEP_NODE_PARTS}")
+                          script_after_read=KEEP_REPLICAS)
     plan.extract(str(out))
     elaborate_s = time.monotonic() - t_start
     yosys = find_tool("yosys")

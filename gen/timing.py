@@ -76,18 +76,23 @@ DESIGN_SIZES = {
     "large": HarmonicConfig(array=(30, 72), blocks=(2, 2), pmax=64),
 }
 
-#: The place-and-route flow of each size of :data:`DESIGN_SIZES`: the placer, router and
-#: floorplan (:mod:`gen.floorplan`) it was measured to route best with; ``--placer``,
-#: ``--router`` and ``--floorplan`` / ``--no-floorplan`` override them. The small size routes
+#: The place-and-route flow of each size of :data:`DESIGN_SIZES`: the placer, router,
+#: floorplan (:mod:`gen.floorplan`) and synthesis of the node's parts (:data:`KEEP_NODE_PARTS`)
+#: it was measured to route best with; ``--placer``, ``--router``, ``--floorplan`` /
+#: ``--no-floorplan`` and ``--node-parts`` / ``--no-node-parts`` override them. The small size routes
 #: on the static placer with router1 (HeAP packs it too densely for router1). The larger ones
 #: take HeAP with the cluster RAMs at their sites: anchored, HeAP placed the large size in
 #: 150 to 275 s (12 to 23 s an iteration), where unanchored it took 8 to 9 minutes an
 #: iteration and did not converge in 105 minutes, and the static placer's placements did not
-#: route (December 2026, ``docs/architecture.md``).
+#: route (December 2026, ``docs/architecture.md``). The node's parts kept whole: the small
+#: size 171.2 / 172.2 / 174.7 MHz (163.4 / 171.7 / 167.7 flattened), the large size 79.7 /
+#: 107.3 (118.2 / 114.4 flattened: with fewer LUT4 the clusters packed tighter around their
+#: RAMs, and the critical paths are routes of 4 to 7 ns over a few tiles by the RAM rows);
+#: the medium size was not measured with them.
 DESIGN_FLOWS = {
-    "small": {"placer": "static", "router": "router1", "floorplan": False},
-    "medium": {"placer": "heap", "router": "router2", "floorplan": True},
-    "large": {"placer": "heap", "router": "router2", "floorplan": True},
+    "small": {"placer": "static", "router": "router1", "floorplan": False, "node_parts": True},
+    "medium": {"placer": "heap", "router": "router2", "floorplan": True, "node_parts": False},
+    "large": {"placer": "heap", "router": "router2", "floorplan": True, "node_parts": False},
 }
 
 
@@ -111,15 +116,16 @@ KEEP_REPLICAS = "proc; " + "; ".join(
     f"setattr -set keep 1 a:{key}={value} %ci1:+$dff[Q] t:$dff %i"
     for key, value in REPLICA_ATTRS.items())
 
-#: Yosys command, run after reading a design: the node's parts (its three full adders, Stable
-#: and Maximum: :mod:`hdl.serial`, :mod:`hdl.node`) keep their hierarchy, as every module does
-#: in the Virtex-4 flow (``make synth``), so that each is mapped alone. ``synth_ecp5``
-#: flattens by default, and ABC then merged a node's adder, carries and flags into 5- and
-#: 6-input functions of two to four LUT4 and PFUMX each, which read a neighbour's bit in up
-#: to eight LUT4: a 3x6 cluster was 378 LUT4, 130 PFUMX and 37 L6MUX21, and a node's send
-#: register drove 33 sinks (the 30x72 design's failing paths were mostly those nets, 4.5 ns
-#: into a neighbour's adder); with its parts kept, 269 LUT4 and 4 PFUMX (December 2026).
-#: A design without the cluster module matches nothing and is synthesised as before.
+#: Yosys command, run after reading a design when asked (``node_parts``, :data:`DESIGN_FLOWS`):
+#: the node's parts (its three full adders, Stable and Maximum: :mod:`hdl.serial`,
+#: :mod:`hdl.node`) keep their hierarchy, as every module does in the Virtex-4 flow (``make
+#: synth``), so that each is mapped alone. ``synth_ecp5`` flattens by default, and ABC then
+#: merges a node's adder, carries and flags into 5- and 6-input functions of two to four LUT4
+#: and PFUMX each, which read a neighbour's bit in up to eight LUT4: a 3x6 cluster is 378
+#: LUT4, 130 PFUMX and 37 L6MUX21 flattened, 269 LUT4 and 4 PFUMX with its parts kept, and a
+#: node's send register drives 33 sinks flattened (December 2026; at 30x72 most failing
+#: endpoints were those nets into a neighbour's adder). A design without the cluster module
+#: matches nothing.
 KEEP_NODE_PARTS = f"setattr -mod -set keep_hierarchy 1 {CLUSTER_MODULE}.node_*.*"
 
 
@@ -131,13 +137,15 @@ class TimingError(RuntimeError):
     """Synthesis or place and route failed."""
 
 
-def synth_script(sources, top: str, family: str, netlist: str) -> str:
+def synth_script(sources, top: str, family: str, netlist: str, *,
+                 node_parts: bool = False) -> str:
     """The Yosys commands that synthesise ``sources`` for ``family`` into ``netlist``: read
-    them, keep the bus's copies apart (:data:`KEEP_REPLICAS`) and the node's parts whole
-    (:data:`KEEP_NODE_PARTS`), then the family's ``synth_*`` pass with a JSON netlist."""
+    them, keep the bus's copies apart (:data:`KEEP_REPLICAS`), with ``node_parts`` the node's
+    parts whole (:data:`KEEP_NODE_PARTS`), then the family's ``synth_*`` pass with a JSON
+    netlist."""
+    keep = f"{KEEP_REPLICAS}; {KEEP_NODE_PARTS}" if node_parts else KEEP_REPLICAS
     return ("; ".join(f"read_verilog -sv {name}" for name in sources)
-            + f"; {KEEP_REPLICAS}; {KEEP_NODE_PARTS}; {FAMILIES[family]['synth']} -top {top} "
-              f"-json {netlist}")
+            + f"; {keep}; {FAMILIES[family]['synth']} -top {top} -json {netlist}")
 
 
 def find_tool(tool: str) -> list[str]:
@@ -277,7 +285,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
                   timeout: float | None = None, router: str = ROUTERS[0],
                   ram_output_registers: bool = True, speed: int | None = None,
                   density: float | None = None, placer: str | None = None,
-                  cluster_grid=None) -> dict:
+                  cluster_grid=None, node_parts: bool = False) -> dict:
     """Synthesise ``verilog_path`` and place and route it once per seed; report fmax.
 
     Parameters
@@ -322,6 +330,8 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ECP5: the design's cluster rows and columns; every cluster's block RAM gets a site in
         the array's order (:func:`gen.floorplan.constrain_cluster_rams`), so that the placer
         keeps the cluster grid. Default none: every cell is placed freely.
+    node_parts : bool
+        Synthesise the node's parts on their own (:data:`KEEP_NODE_PARTS`); default flattened.
 
     Returns
     -------
@@ -334,7 +344,8 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ``failed_seeds`` (the others), ``router``, ``placer``, ``speed``,
         ``density`` (the options, ``None`` where nextpnr's default), ``utilization``
         (nextpnr's cell counts of the first seed that routed), ``ram_output_registers`` (the
-        counts of the packing, ``None`` when not done) and ``floorplan`` (``grid`` and the
+        counts of the packing, ``None`` when not done), ``node_parts`` and ``floorplan``
+        (``grid`` and the
         ``rams`` given a site, ``None`` when not asked).
 
     Raises
@@ -387,7 +398,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
             shutil.copyfile(src, work / name)
             names.append(name)
         netlist = f"{top}_{family}.json"
-        script = synth_script(names, top, family, netlist)
+        script = synth_script(names, top, family, netlist, node_parts=node_parts)
         synth_s = _run([*yosys, "-q", "-l", f"{top}_{family}_yosys.log", "-p", script],
                        work, work / f"{top}_{family}_yosys.out", "Yosys synthesis", timeout, keep)
         packed = floorplan = None
@@ -465,6 +476,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         "utilization": utilization,
         "ram_output_registers": packed,
         "floorplan": floorplan,
+        "node_parts": node_parts,
     }
 
 
@@ -475,6 +487,8 @@ def format_table(result: dict) -> str:
     speed += f", {result.get('placer', 'heap')} placer, {result.get('router')}"
     if result.get("density"):
         speed += f", density {result['density']:g}"
+    if result.get("node_parts"):
+        speed += ", node parts kept"
     lines = [f"fmax of {result['top']} on {result['family']} ({result['part']} "
              f"{result['package']}{speed}), target {target:g} MHz, synthesis "
              f"{result['synth_seconds']:.1f} s",
@@ -525,13 +539,14 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
                   router: str | None = None, ram_output_registers: bool = True,
                   speed: int | None = None, density: float | None = None,
                   placer: str | None = None, floorplan: bool | None = None,
-                  jobs: int = 1) -> dict:
+                  node_parts: bool | None = None, jobs: int = 1) -> dict:
     """Place and route the whole design at each size of :data:`DESIGN_SIZES` in ``sizes``.
 
     Seeds run one after the other unless ``jobs`` says how many at once: a large-size seed
-    takes 15 to 25 minutes and several GiB, and the machines are shared. Netlists, reports and logs stay in ``out_dir/<size>/``. ``router``,
-    ``placer`` and ``floorplan`` (the cluster RAMs at sites in the array's order,
-    :mod:`gen.floorplan`) are each size's of :data:`DESIGN_FLOWS` where ``None``.
+    takes 15 to 25 minutes and several GiB, and the machines are shared. Netlists, reports
+    and logs stay in ``out_dir/<size>/``. ``router``, ``placer``, ``floorplan`` (the cluster
+    RAMs at sites in the array's order, :mod:`gen.floorplan`) and ``node_parts``
+    (:data:`KEEP_NODE_PARTS`) are each size's of :data:`DESIGN_FLOWS` where ``None``.
 
     Returns
     -------
@@ -559,7 +574,9 @@ def design_timing(sizes, out_dir, *, seeds=(1, 2, 3), freq_mhz: float = CLOCK_MH
                                router=router or flow["router"],
                                ram_output_registers=ram_output_registers, speed=speed,
                                density=density, placer=placer or flow["placer"],
-                               cluster_grid=config.cluster_grid if plan else None)
+                               cluster_grid=config.cluster_grid if plan else None,
+                               node_parts=flow["node_parts"] if node_parts is None
+                               else node_parts)
         results[name] = {"config": config.as_dict(), **result}
         if progress is not None:
             progress(format_table(result))
@@ -605,7 +622,8 @@ def _design_main(args) -> int:
                             router=args.router,
                             ram_output_registers=not args.no_ram_output_registers,
                             speed=args.speed, density=args.density, placer=args.placer,
-                            floorplan=args.floorplan, jobs=args.jobs)
+                            floorplan=args.floorplan, node_parts=args.node_parts,
+                            jobs=args.jobs)
     out = Path(args.out)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "timing.md").write_text(design_table(results))
@@ -647,6 +665,10 @@ def main(argv=None) -> int:
                         help="with --design: the cluster RAMs at DP16KD sites in the array's "
                              "order (gen/floorplan.py), or (--no-floorplan) placed freely; "
                              "default each size's, DESIGN_FLOWS")
+    parser.add_argument("--node-parts", action=argparse.BooleanOptionalAction,
+                        help="synthesise the node's full adders, Stable and Maximum on their "
+                             "own (--no-node-parts: flattened with the rest); default "
+                             "flattened, with --design each size's, DESIGN_FLOWS")
     parser.add_argument("--jobs", type=int, default=1,
                         help="with --design: seeds placed and routed at once (default 1; a "
                              "large-size seed takes a core and several GiB)")
@@ -668,7 +690,8 @@ def main(argv=None) -> int:
                                freq_mhz=args.freq, device=args.device, package=args.package,
                                work_dir=args.work_dir, router=args.router or ROUTERS[0],
                                ram_output_registers=not args.no_ram_output_registers,
-                               speed=args.speed, density=args.density, placer=args.placer)
+                               speed=args.speed, density=args.density, placer=args.placer,
+                               node_parts=bool(args.node_parts))
     except (ValueError, ToolNotFoundError, TimingError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -170,7 +170,7 @@ def test_design_flows_name_a_placer_router_and_floorplan_per_size():
     assert set(timing.DESIGN_FLOWS) == set(timing.DESIGN_SIZES)
     for name, flow in timing.DESIGN_FLOWS.items():
         assert flow["placer"] in timing.PLACERS and flow["router"] in timing.ROUTERS, name
-        assert isinstance(flow["floorplan"], bool), name
+        assert isinstance(flow["floorplan"], bool) and isinstance(flow["node_parts"], bool), name
 
 
 def test_design_timing_takes_each_sizes_flow_unless_told(monkeypatch, tmp_path):
@@ -181,28 +181,30 @@ def test_design_timing_takes_each_sizes_flow_unless_told(monkeypatch, tmp_path):
     monkeypatch.setattr(timing, "estimate_fmax", lambda src, top, **kw: calls.append(kw) or {})
     timing.design_timing(["small", "large"], tmp_path, seeds=(1,))
     small, large = calls
-    assert (small["placer"], small["router"], small["cluster_grid"]) == (
-        "static", "router1", None)
-    assert (large["placer"], large["router"], large["cluster_grid"]) == (
-        "heap", "router2", timing.DESIGN_SIZES["large"].cluster_grid)
+    assert (small["placer"], small["router"], small["cluster_grid"], small["node_parts"]) == (
+        "static", "router1", None, True)
+    assert (large["placer"], large["router"], large["cluster_grid"], large["node_parts"]) == (
+        "heap", "router2", timing.DESIGN_SIZES["large"].cluster_grid, False)
     calls.clear()
     timing.design_timing(["large"], tmp_path, seeds=(1,), router="router1", placer="static",
-                         floorplan=False)
-    assert (calls[0]["placer"], calls[0]["router"], calls[0]["cluster_grid"]) == (
-        "static", "router1", None)
+                         floorplan=False, node_parts=True)
+    assert (calls[0]["placer"], calls[0]["router"], calls[0]["cluster_grid"],
+            calls[0]["node_parts"]) == ("static", "router1", None, True)
 
 
 def test_design_command_leaves_the_flow_to_the_size_unless_told(monkeypatch, tmp_path):
     told = []
     monkeypatch.setattr(timing, "design_timing", lambda sizes, out, **kw: told.append(kw) or {})
     assert timing.main(["--design", "large", "--out", str(tmp_path)]) == 0
-    assert (told[0]["router"], told[0]["placer"], told[0]["floorplan"]) == (None, None, None)
+    assert (told[0]["router"], told[0]["placer"], told[0]["floorplan"],
+            told[0]["node_parts"]) == (None, None, None, None)
     assert timing.main(["--design", "large", "--out", str(tmp_path), "--no-floorplan",
                         "--router", "router1", "--placer", "static"]) == 0
     assert (told[1]["router"], told[1]["placer"], told[1]["floorplan"]) == (
         "router1", "static", False)
-    assert timing.main(["--design", "small", "--out", str(tmp_path), "--floorplan"]) == 0
-    assert told[2]["floorplan"] is True
+    assert timing.main(["--design", "small", "--out", str(tmp_path), "--floorplan",
+                        "--no-node-parts"]) == 0
+    assert told[2]["floorplan"] is True and told[2]["node_parts"] is False
     # Seeds one after the other unless told; no seed at a time is an error, not a hang.
     assert told[0]["jobs"] == 1
     assert timing.main(["--design", "small", "--out", str(tmp_path), "--jobs", "2"]) == 0
@@ -292,8 +294,9 @@ def test_synthesis_keeps_the_node_parts_whole(tmp_path):
         pytest.skip(str(exc))
     config = HarmonicConfig(array=(3, 6), blocks=(1, 1), pmax=16, schedule=(16,))
     (tmp_path / "c.v").write_text(cluster_verilog(config))
-    script = timing.synth_script(["c.v"], CLUSTER_MODULE, "ecp5", "c.json")
+    script = timing.synth_script(["c.v"], CLUSTER_MODULE, "ecp5", "c.json", node_parts=True)
     assert "keep_hierarchy" in script
+    assert "keep_hierarchy" not in timing.synth_script(["c.v"], CLUSTER_MODULE, "ecp5", "c.json")
     subprocess.run([*yosys, "-q", "-p", script], cwd=tmp_path, check=True, capture_output=True)
     modules = json.loads((tmp_path / "c.json").read_text())["modules"]
 
