@@ -1,6 +1,7 @@
-"""Every endpoint's setup slack from nextpnr's SDF, the failing ones by kind of cell.
+"""What nextpnr's timing says: its critical path, and every endpoint's slack from its SDF.
 
-nextpnr reports one critical path per clock. A design of thousands of nodes fails on
+nextpnr reports one critical path per clock (:func:`critical_path` reads it from
+``--report``). A design of thousands of nodes fails on
 hundreds of endpoints, and what to restructure is the *kind* of path most of them are, not the
 worst one alone. ``nextpnr-ecp5 --sdf FILE`` writes the routed design's delays: every cell's
 ``IOPATH`` (an input to an output, or a clock to a register's output), every net's
@@ -27,13 +28,70 @@ from pathlib import Path
 from gen.congestion import net_kind
 from hdl.params import CLOCK_MHZ
 
-__all__ = ["read_sdf", "endpoint_slack", "failing_kinds", "format_slack", "main"]
+__all__ = ["critical_path", "read_sdf", "endpoint_slack", "failing_kinds", "format_slack",
+           "main"]
 
 _TRIPLE = r"\((-?[\d.]+):(-?[\d.]+):(-?[\d.]+)\)"
 _INTERCONNECT = re.compile(r"\(INTERCONNECT (\S+) (\S+) " + _TRIPLE)
 _IOPATH = re.compile(r"\(IOPATH (\S+) (\S+) " + _TRIPLE)
 _SETUP = re.compile(r"\(SETUPHOLD \((?:posedge|negedge) (\S+)\) \(posedge \S+\) " + _TRIPLE)
 _INSTANCE = re.compile(r"\(INSTANCE ([^)]*)\)")
+
+
+def _endpoint(step: dict, side: str) -> str:
+    cell = step[side]["cell"]
+    port = step[side].get("port")
+    return f"{cell}.{port}" if port else cell
+
+
+def critical_path(report: dict) -> dict | None:
+    """The slowest register-to-register path of a nextpnr ``--report`` JSON.
+
+    Parameters
+    ----------
+    report : dict
+        nextpnr's report (``critical_paths``, one per clock pair).
+
+    Returns
+    -------
+    dict or None
+        ``start`` and ``end`` (cell.port), ``delay_ns`` (sum of the steps), ``logic_ns`` and
+        ``routing_ns``, ``logic_levels`` (logic steps outside carry chains) and ``sources``
+        (Amaranth source lines of the path's nets, in path order, without repeats); None
+        if the report has no path.
+    """
+    paths = report.get("critical_paths", [])
+    # The clock's own register-to-register paths set fmax; paths from or to pins do not.
+    internal = [pth for pth in paths if str(pth.get("from", "")).startswith("posedge")
+                and pth.get("from") == pth.get("to")]
+    best = None
+    for path in internal or paths:
+        steps = path.get("path", [])
+        if steps:
+            delay = sum(float(st.get("delay", 0.0)) for st in steps)
+            if best is None or delay > best[0]:
+                best = (delay, steps)
+    if best is None:
+        return None
+    delay, steps = best
+    logic = [st for st in steps if st.get("type") == "logic"]
+    sources: list[str] = []
+    for st in steps:
+        for src in st.get("sources", []):
+            # Keep the project's own lines: the design is what a reader can change.
+            short = src.split("/hdl/", 1)[-1] if "/hdl/" in src else None
+            if short and f"hdl/{short}" not in sources:
+                sources.append(f"hdl/{short}")
+    return {
+        "start": _endpoint(steps[0], "from"),
+        "end": _endpoint(steps[-1], "to"),
+        "delay_ns": round(delay, 3),
+        "logic_ns": round(sum(float(st.get("delay", 0.0)) for st in logic), 3),
+        "routing_ns": round(sum(float(st.get("delay", 0.0)) for st in steps
+                                if st.get("type") == "routing"), 3),
+        "logic_levels": sum(1 for st in logic if float(st.get("delay", 0.0)) > 0.1),
+        "sources": sources,
+    }
 
 
 def _unescape(name: str) -> str:

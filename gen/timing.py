@@ -42,7 +42,7 @@ from pathlib import Path
 
 from gen.bram_outreg import absorb_output_registers
 from gen.floorplan import cluster_ram_sites, constrain_cluster_rams
-from gen.slack import failing_kinds
+from gen.slack import critical_path, failing_kinds
 from hdl.bus_tree import REPLICA_ATTRS
 from hdl.emit import CLUSTER_MODULE, design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
@@ -221,62 +221,6 @@ def _clock_name(net: str) -> str:
     if net.startswith("$glbnet$"):
         net = net[len("$glbnet$"):]
     return net.split("$")[0] or net
-
-
-def _endpoint(step: dict, side: str) -> str:
-    cell = step[side]["cell"]
-    port = step[side].get("port")
-    return f"{cell}.{port}" if port else cell
-
-
-def critical_path(report: dict) -> dict | None:
-    """The slowest register-to-register path of a nextpnr ``--report`` JSON.
-
-    Parameters
-    ----------
-    report : dict
-        nextpnr's report (``critical_paths``, one per clock pair).
-
-    Returns
-    -------
-    dict or None
-        ``start`` and ``end`` (cell.port), ``delay_ns`` (sum of the steps), ``logic_ns`` and
-        ``routing_ns``, ``logic_levels`` (logic steps outside carry chains) and ``sources``
-        (Amaranth source lines of the path's nets, in path order, without repeats); None
-        if the report has no path.
-    """
-    paths = report.get("critical_paths", [])
-    # The clock's own register-to-register paths set fmax; paths from or to pins do not.
-    internal = [pth for pth in paths if str(pth.get("from", "")).startswith("posedge")
-                and pth.get("from") == pth.get("to")]
-    best = None
-    for path in internal or paths:
-        steps = path.get("path", [])
-        if steps:
-            delay = sum(float(st.get("delay", 0.0)) for st in steps)
-            if best is None or delay > best[0]:
-                best = (delay, steps)
-    if best is None:
-        return None
-    delay, steps = best
-    logic = [st for st in steps if st.get("type") == "logic"]
-    sources: list[str] = []
-    for st in steps:
-        for src in st.get("sources", []):
-            # Keep the project's own lines: the design is what a reader can change.
-            short = src.split("/hdl/", 1)[-1] if "/hdl/" in src else None
-            if short and f"hdl/{short}" not in sources:
-                sources.append(f"hdl/{short}")
-    return {
-        "start": _endpoint(steps[0], "from"),
-        "end": _endpoint(steps[-1], "to"),
-        "delay_ns": round(delay, 3),
-        "logic_ns": round(sum(float(st.get("delay", 0.0)) for st in logic), 3),
-        "routing_ns": round(sum(float(st.get("delay", 0.0)) for st in steps
-                                if st.get("type") == "routing"), 3),
-        "logic_levels": sum(1 for st in logic if float(st.get("delay", 0.0)) > 0.1),
-        "sources": sources,
-    }
 
 
 def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 3),
