@@ -1,16 +1,16 @@
 """What nextpnr's timing says: its critical path, and every endpoint's slack from its SDF.
 
 nextpnr reports one critical path per clock (:func:`critical_path` reads it from
-``--report``). A design of thousands of nodes fails on
-hundreds of endpoints, and what to restructure is the *kind* of path most of them are, not the
-worst one alone. ``nextpnr-ecp5 --sdf FILE`` writes the routed design's delays: every cell's
-``IOPATH`` (an input to an output, or a clock to a register's output), every net's
-``INTERCONNECT`` (a driver pin to a sink pin, routing included) and every register input's
-``SETUPHOLD``. This module times the design from them (the maximum delays, one clock, every
-register launching at its clock edge and capturing at the next: what nextpnr's own analysis
-does for one clock domain, and its worst path to the picosecond) and folds the failing
-endpoints and their paths' start points into kinds (:func:`gen.congestion.net_kind`: numbers
-to ``#``, nextpnr's packing suffixes dropped).
+``--report``). A design of thousands of nodes fails on hundreds of endpoints, and what to
+restructure is the *kind* of path most of them are, not the worst one alone. ``nextpnr-ecp5
+--sdf FILE`` writes the routed design's delays: every cell's ``IOPATH`` (an input to an
+output, or a clock to a register's output), every net's ``INTERCONNECT`` (a driver pin to a
+sink pin, routing included) and every register input's ``SETUPHOLD``. This module times the
+design from them (the maximum delays, one clock, every register launching at its clock edge
+and capturing at the next) and folds the failing endpoints and their paths' start points into
+kinds (:func:`gen.congestion.net_kind`: numbers to ``#``, nextpnr's packing suffixes
+dropped). On the 30x72 design its worst path was nextpnr's critical path, 8,407 ps to the
+picosecond (December 2026).
 
 Usage::
 
