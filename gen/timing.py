@@ -48,8 +48,8 @@ from hdl.emit import CLUSTER_MODULE, design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
 __all__ = ["FAMILIES", "DESIGN_SIZES", "DESIGN_FLOWS", "ROUTERS", "PLACERS", "ToolNotFoundError",
-           "TimingError", "synth_script", "find_tool", "silent_failure", "critical_path", "estimate_fmax", "design_timing",
-           "design_table", "format_table", "main"]
+           "TimingError", "synth_script", "find_tool", "silent_failure", "critical_path",
+           "estimate_fmax", "design_timing", "design_table", "format_table", "main"]
 
 #: Per family: Yosys synthesis command, nextpnr tool, default device option and package, and
 #: default placer (:data:`PLACERS`; the static placer ran for more than 10 minutes on a 12-bit
@@ -79,10 +79,10 @@ DESIGN_SIZES = {
 #: The place-and-route flow of each size of :data:`DESIGN_SIZES`: the placer, router,
 #: floorplan (:mod:`gen.floorplan`) and synthesis of the node's parts (:data:`KEEP_NODE_PARTS`)
 #: it was measured to route best with; ``--placer``, ``--router``, ``--floorplan`` /
-#: ``--no-floorplan`` and ``--node-parts`` / ``--no-node-parts`` override them. The small size routes
-#: on the static placer with router1 (HeAP packs it too densely for router1). The larger ones
-#: take HeAP with the cluster RAMs at their sites: anchored, HeAP placed the large size in
-#: 150 to 275 s (12 to 23 s an iteration), where unanchored it took 8 to 9 minutes an
+#: ``--no-floorplan`` and ``--node-parts`` / ``--no-node-parts`` override them. The small
+#: size routes on the static placer with router1 (HeAP packs it too densely for router1). The
+#: larger ones take HeAP with the cluster RAMs at their sites: anchored, HeAP placed the large
+#: size in 150 to 275 s (12 to 23 s an iteration), where unanchored it took 8 to 9 minutes an
 #: iteration and did not converge in 105 minutes, and the static placer's placements did not
 #: route (December 2026, ``docs/architecture.md``). The node's parts kept whole: the small
 #: size 171.2 / 172.2 / 174.7 MHz (163.4 / 171.7 / 167.7 flattened), the large size 79.7 /
