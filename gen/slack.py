@@ -208,6 +208,12 @@ def _cell_kind(pin: str) -> str:
     return net_kind(pin.rsplit("/", 1)[0])
 
 
+def _failing_pairs(result: dict) -> collections.Counter:
+    """(start kind, end kind) of every failing endpoint of :func:`endpoint_slack`."""
+    return collections.Counter((_cell_kind(result["start"][p]), _cell_kind(p))
+                               for p, v in result["slack"].items() if v < 0)
+
+
 def failing_kinds(path, freq_mhz: float, top: int = 5) -> dict:
     """What ``make timing`` records of a seed's SDF: endpoint and failing counts, the worst
     slack and the ``top`` most frequent (start kind, end kind) pairs of the failing paths.
@@ -220,9 +226,8 @@ def failing_kinds(path, freq_mhz: float, top: int = 5) -> dict:
     """
     period = 1e6 / freq_mhz
     result = endpoint_slack(read_sdf(path), period)
-    slack, start = result["slack"], result["start"]
-    pairs = collections.Counter((_cell_kind(start[p]), _cell_kind(p))
-                                for p, v in slack.items() if v < 0)
+    slack = result["slack"]
+    pairs = _failing_pairs(result)
     return {"endpoints": len(slack), "failing": sum(pairs.values()),
             "worst_slack_ps": round(min(slack.values()), 1) if slack else None,
             "kinds": [[a, b, n] for (a, b), n in pairs.most_common(top)]}
@@ -231,7 +236,7 @@ def failing_kinds(path, freq_mhz: float, top: int = 5) -> dict:
 def format_slack(result: dict, period_ps: float, top: int = 20, paths: int = 3) -> str:
     """Text summary of :func:`endpoint_slack`: counts, the failing endpoints by kind, by
     (start kind, end kind), and the worst ``paths`` paths pin by pin."""
-    slack, start = result["slack"], result["start"]
+    slack = result["slack"]
     failing = sorted((v, p) for p, v in slack.items() if v < 0)
     worst = min(slack.values()) if slack else 0.0
     lines = [f"{len(slack):,} endpoints at {1e6 / period_ps:.1f} MHz ({period_ps:.0f} ps): "
@@ -242,7 +247,7 @@ def format_slack(result: dict, period_ps: float, top: int = 20, paths: int = 3) 
     if not failing:
         return "\n".join(lines)
     ends = collections.Counter(_cell_kind(p) for _v, p in failing)
-    pairs = collections.Counter((_cell_kind(start[p]), _cell_kind(p)) for _v, p in failing)
+    pairs = _failing_pairs(result)
     lines.append(f"{'failing':>8}  kind of endpoint")
     lines += [f"{n:>8,}  {kind}" for kind, n in ends.most_common(top)]
     lines.append(f"{'failing':>8}  start kind -> end kind")
