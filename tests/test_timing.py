@@ -285,9 +285,9 @@ def test_a_seed_that_fails_leaves_the_others(counter_v, monkeypatch):
 
 
 def test_synthesis_keeps_the_node_parts_whole(tmp_path):
-    # The script `make timing` and the board build run: every node's three full adders stay
-    # modules of two LUT4 (s, carry), Stable and Maximum too, so a neighbour's bit feeds two
-    # LUT4 of an adder, not the wide functions ABC builds from a flattened node.
+    # `make timing`'s script with node_parts (the small size's flow): every node's three full
+    # adders stay modules of two LUT4 (s, carry), Stable and Maximum too, so a neighbour's bit
+    # feeds two LUT4 of an adder, not the wide functions ABC builds from a flattened node.
     try:
         yosys = find_tool("yosys")
     except ToolNotFoundError as exc:
