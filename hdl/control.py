@@ -227,9 +227,10 @@ class Control(wiring.Component):
         # Block bases of the robot's block: a table of constants, not a multiplier.
         bases = ValueArray(Signal(c.address_width, init=b * wpb, name=f"block_base_{b}")
                            for b in range(max(2, c.n_blocks)))
-        # The decision cycle: cycle `flag_latency` of the pass after an iteration, when the
-        # OR tree shows the changed flags the nodes held in its cycle 0.
-        decide_k = c.BUS_LATENCY + c.flag_latency
+        # The decision cycle: cycle `flag_latency` of the pass after an iteration (in the
+        # FSM's count, BUS_LATENCY more), when the OR tree shows the changed flags the nodes
+        # held in its cycle 0 (hdl/params.py).
+        decide_k = c.decide_cycle
 
         # The next level's precision and whether there is one, as registers: the sweep end
         # would otherwise index the level file by a sum in front of `p` (8 LUT levels, the

@@ -174,7 +174,8 @@ class HarmonicConfig:
     pmax : int
         Largest precision in bits; every block takes ``pmax + 1`` words of each RAM.
     schedule : tuple of int, optional
-        Increasing precisions of the run; default :func:`arithmetic_schedule` of ``pmax``.
+        Increasing precisions of the run; default :func:`arithmetic_schedule` of ``pmax``
+        from :attr:`lowest_precision`.
     iters : int
         Iterations ``I`` per block visit at most (fewer when the block is stable).
     hardware : bool
@@ -201,8 +202,15 @@ class HarmonicConfig:
             raise ValueError(f"iters must be a positive integer, not {self.iters!r}")
         if self.pmax < MIN_PRECISION:
             raise ValueError(f"pmax {self.pmax} is below the minimum precision {MIN_PRECISION}")
+        (ar, ac), (cr, cc) = self.array, self.cluster
+        if ar % cr or ac % cc:
+            raise ValueError(f"array {ar}x{ac} is not a multiple of the cluster {cr}x{cc}")
+        if self.pmax < self.lowest_precision:
+            raise ValueError(f"pmax {self.pmax} is below the lowest precision "
+                             f"{self.lowest_precision} of this array (its pipeline decides in "
+                             f"cycle {self.decide_cycle} of a pass)")
         if self.schedule is None:
-            set_(self, "schedule", arithmetic_schedule(self.pmax))
+            set_(self, "schedule", arithmetic_schedule(self.pmax, minimum=self.lowest_precision))
         else:
             set_(self, "schedule", tuple(int(p) for p in self.schedule))
         sched = self.schedule
@@ -215,9 +223,6 @@ class HarmonicConfig:
                              f"precision {MIN_PRECISION}")
         if sched[-1] > self.pmax:
             raise ValueError(f"schedule reaches {sched[-1]} bits, above pmax {self.pmax}")
-        (ar, ac), (cr, cc) = self.array, self.cluster
-        if ar % cr or ac % cc:
-            raise ValueError(f"array {ar}x{ac} is not a multiple of the cluster {cr}x{cc}")
         if self.hardware:
             if cr * cc > RAM_WIDTH:
                 raise ValueError(f"cluster {cr}x{cc} has {cr * cc} nodes, more than the "
@@ -226,6 +231,12 @@ class HarmonicConfig:
                 raise ValueError(
                     f"blocks*(pmax+1) = {self.n_blocks}*{self.words_per_block} = "
                     f"{self.n_blocks * self.words_per_block} > {RAM_DEPTH} words of a block RAM")
+            if sched[0] < self.lowest_precision:
+                # A shorter pass would end before the decision cycle: the visit never ends.
+                raise ValueError(
+                    f"schedule starts at {sched[0]} bits, but the array's pipeline decides in "
+                    f"cycle {self.decide_cycle} of a pass (p + 2 cycles): start at "
+                    f"{self.lowest_precision} bits or more")
 
     # -- shapes ---------------------------------------------------------------------------
     @property
@@ -419,13 +430,29 @@ class HarmonicConfig:
         return max(_levels(self.n_clusters, FLAG_OR_FANIN), self.BUS_TREE_STAGES)
 
     @property
+    def decide_cycle(self) -> int:
+        """Cycle of a pass in which the control decides on the iteration before it (early
+        stop, or I iterations done): the nodes' changed flags of that iteration are complete
+        in its cycle 0 and reach the control through the OR tree ``flag_latency`` cycles
+        later, the bus's register stages (``BUS_LATENCY``) included. Every pass must be
+        longer: ``p + 1 > decide_cycle`` for the schedule's lowest precision (checked; a
+        pass that ended at or before it would count a cut pass as an iteration, or never
+        end the visit)."""
+        return self.BUS_LATENCY + self.flag_latency
+
+    @property
+    def lowest_precision(self) -> int:
+        """The lowest precision of a schedule: :data:`MIN_PRECISION`, and, for the hardware,
+        :attr:`decide_cycle` (a pass of ``p + 2`` cycles must run past its decision cycle;
+        the default schedule starts there)."""
+        return max(MIN_PRECISION, self.decide_cycle) if self.hardware else MIN_PRECISION
+
+    @property
     def block_decide_cycles(self) -> int:
-        """Cycles after a visit's last iteration: the nodes' changed flags are complete in the
-        first, and reach the control through the OR tree ``flag_latency`` cycles later, when
-        it decides, the bus's register stage (BUS_LATENCY) included. The next iteration runs
-        meanwhile (it is only cut short when the visit ends), so only a visit's last
-        iteration pays for the pipeline."""
-        return 1 + self.BUS_LATENCY + self.flag_latency
+        """Cycles after a visit's last iteration, up to its decision (:attr:`decide_cycle`,
+        the decision cycle included). The next iteration runs meanwhile (it is only cut short
+        when the visit ends), so only a visit's last iteration pays for the pipeline."""
+        return 1 + self.decide_cycle
     #: Cycles at the end of a sweep (converged? stuck? next level?): the last visit's stuck
     #: flags reach the control's register in the first, the second decides (``hdl/control.py``).
     SWEEP_END_CYCLES = 2

@@ -215,7 +215,7 @@ def test_fan_out_delays_every_leaf_by_the_stages(stages):
     ((3, 96), 16, 3),
 ])
 def test_tree_depth_follows_the_clusters(array, clusters, stages):
-    config = HarmonicConfig(array=array, cluster=(3, 6), blocks=(1, 1), pmax=16, schedule=(8,))
+    config = HarmonicConfig(array=array, cluster=(3, 6), blocks=(1, 1), pmax=16, schedule=(16,))
     assert config.n_clusters == clusters and config.BUS_TREE_STAGES == stages
     assert stages == max(-(-sum(config.cluster_grid) // BUS_TREE_REACH),
                          next(s for s in range(1, 9) if BUS_TREE_FANOUT ** s >= clusters))
@@ -281,7 +281,7 @@ def test_datapath_reads_back_to_back_through_the_masked_groups():
     of a different cluster and address every cycle, each answered ARRAY_PORT_LATENCY cycles
     later with that cluster's word (no select copy per group is left in the netlist)."""
     config = HarmonicConfig(array=(6, 108), cluster=(3, 6), blocks=(1, 1), pmax=16,
-                            schedule=(8,))
+                            schedule=(16,))
     assert config.cluster_grid == (2, 18) and config.BUS_TREE_STAGES == 3
     assert len(read_groups(*config.cluster_grid)) == 9
     dut = ArrayDatapath(config)

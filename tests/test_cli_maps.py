@@ -118,7 +118,9 @@ def test_automatic_configuration_and_the_precision_command(house, tmp_path, caps
     assert text.stdout == ("room-3x3: 5 bits (the least fixed point has no stuck node at 5 "
                            "bits, the hardware's least precision)\n")
     _, small, _ = _plan(capsys, tmp_path / "small", f"{MAPS}/room-3x3.txt", "--schedule", "auto")
-    assert small["schedule"] == [5] and small["precision"] == 5
+    # The map needs 5 bits, but the default 66x72 array's passes are 12 + 2 cycles at
+    # least (its pipeline decides in cycle 12: HarmonicConfig.lowest_precision).
+    assert small["schedule"] == [12] and small["precision"] == 12
     assert small["config"]["pmax"] == 255
     assert small["config"]["auto"]["chosen"] == ["blocks", "schedule"]
     # A 12x18 array needs 3x3 blocks for the cropped room: no room for pmax 255.
@@ -164,7 +166,7 @@ BAD = {
     "not even at the least precision": (["{house}", "--goal-world", GOAL_M, "--array", "3x6",
                                          "--no-crop"],
                                         rf"280 x {MIN_PRECISION + 1} > 1024 words even at the "
-                                        rf"minimum {MIN_PRECISION} bits"),
+                                        rf"array's lowest precision, {MIN_PRECISION} bits"),
 }
 
 

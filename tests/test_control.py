@@ -113,6 +113,20 @@ def test_lowering_event_is_held_then_applied_and_the_run_falls():
                                        events=1) + CONFIG.HOLD_CYCLES
 
 
+def test_the_schedule_starts_after_the_decision_cycle():
+    # At 30x72 the control decides in cycle 10 of a pass. A schedule from 5 bits (passes of
+    # 7 cycles) ran for ever before the check (still running after 6,000 cycles, 850 block
+    # iterations of a stable map); from 9 bits every cut pass counted as an iteration too.
+    assert HarmonicConfig(array=(30, 72), blocks=(1, 2), pmax=12).lowest_precision == 10
+    with pytest.raises(ValueError, match="decides in cycle 10 .* start at 10 bits"):
+        HarmonicConfig(array=(30, 72), blocks=(1, 2), pmax=12, schedule=(9, 12))
+    config = HarmonicConfig(array=(30, 72), cluster=(3, 6), blocks=(1, 2), pmax=12,
+                            schedule=(10, 12), iters=3)
+    r = run_control(config, changes=[], stuck=lambda level: 0)
+    assert r["status"] == STATUS["complete"] and r["block_iterations"] == config.n_blocks
+    assert r["cycles"] == model_cycles(config, r["visits"], levels=1, sweeps=1)
+
+
 def test_control_checks_its_config():
     with pytest.raises(TypeError, match="HarmonicConfig"):
         Control("66x72")

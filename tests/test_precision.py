@@ -92,7 +92,10 @@ def test_a_map_that_does_not_fit_gets_pmax_and_a_schedule_that_ends_where_it_com
     c = choice.config
     assert asked == [27] and c.blocks == (6, 6) and c.pmax == 27
     assert c.n_blocks * (c.pmax + 1) <= 1024
-    assert c.schedule == arithmetic_schedule(27) and choice.needed == 27
+    # The levels start at the array's lowest precision (its pipeline's decision cycle).
+    assert c.schedule == arithmetic_schedule(27, minimum=c.lowest_precision)
+    assert c.schedule == (12, 14, 17, 21, 24, 27)
+    assert choice.needed == 27
     assert set(choice.chosen) == {"blocks", "pmax", "schedule"}
     assert "6x6 blocks" in choice.reason and "27 bits" in choice.reason
     # Room for more bits than needed: pmax takes the room, the schedule stops at the need.
@@ -103,15 +106,15 @@ def test_a_map_that_does_not_fit_gets_pmax_and_a_schedule_that_ends_where_it_com
 
 def test_flags_override_the_automatic_choice():
     given = choose_config((384, 384), pmax=20, needed=_never).config
-    assert given.pmax == 20 and given.schedule == arithmetic_schedule(20)
-    levels = choose_config((384, 384), schedule=(8, 16, 24), needed=_never)
-    assert levels.config.pmax == 27 and levels.config.schedule == (8, 16, 24)
+    assert given.pmax == 20 and given.schedule == arithmetic_schedule(20, minimum=12)
+    levels = choose_config((384, 384), schedule=(13, 16, 24), needed=_never)
+    assert levels.config.pmax == 27 and levels.config.schedule == (13, 16, 24)
     big = choose_config((384, 384), array=(132, 144), needed=lambda limit: 50).config
     assert big.blocks == (3, 3) and big.pmax == 112 and big.schedule[-1] == 50
     blocks = choose_config((60, 80), blocks=(4, 4), needed=lambda limit: 30).config
     assert blocks.blocks == (4, 4) and blocks.pmax == 63 and blocks.schedule[-1] == 30
     auto = choose_config((60, 80), schedule="auto", needed=lambda limit: 24)
-    assert auto.config.pmax == 255 and auto.config.schedule == arithmetic_schedule(24)
+    assert auto.config.pmax == 255 and auto.config.schedule == arithmetic_schedule(24, minimum=12)
     with pytest.raises(ValueError, match="1024"):
         choose_config((60, 80), blocks=(2, 2), pmax=300, needed=_never)
 
@@ -120,5 +123,6 @@ def test_a_map_that_cannot_be_made_to_fit_says_what_would():
     with pytest.raises(FitError, match=r"still has stuck nodes: give a larger --array "
                                        r"\(192x192 takes it in 2x2 blocks"):
         choose_config((384, 384), needed=lambda limit: None)
-    with pytest.raises(FitError, match=rf"even at the minimum {MIN_PRECISION} bits: .*--scale 8"):
+    with pytest.raises(FitError,
+                       match=r"even at the array's lowest precision, 12 bits: .*--scale 8"):
         choose_config((1000, 1000), needed=_never)

@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
-from hdl.params import MIN_PRECISION, RAM_DEPTH, HarmonicConfig, arithmetic_schedule
+from hdl.params import RAM_DEPTH, HarmonicConfig, arithmetic_schedule
 
 __all__ = ["AUTO", "Choice", "FitError", "blocks_for", "choose_config"]
 
@@ -40,6 +40,13 @@ def _text(shape) -> str:
 def _capacity(n_blocks: int) -> int:
     """The largest pmax that ``n_blocks`` blocks leave room for."""
     return RAM_DEPTH // n_blocks - 1
+
+
+def _lowest_precision(array, cluster) -> int:
+    """The lowest precision of a schedule on this array (its pipeline's decision cycle:
+    :attr:`hdl.params.HarmonicConfig.lowest_precision`)."""
+    return HarmonicConfig(array=array, cluster=cluster, blocks=(1, 1),
+                          pmax=RAM_DEPTH - 1).lowest_precision
 
 
 def _what_would(shape, array, cluster) -> str:
@@ -154,9 +161,10 @@ def choose_config(shape: tuple[int, int], *, array=DEFAULT.array, cluster=DEFAUL
                       f"({n} x {DEFAULT.pmax + 1} <= {RAM_DEPTH} words)")
 
     limit = capacity if pmax is None else pmax
-    if limit < MIN_PRECISION:
-        raise FitError(f"{where}, and {n} x {MIN_PRECISION + 1} > {RAM_DEPTH} words even at "
-                       f"the minimum {MIN_PRECISION} bits: "
+    low = _lowest_precision(array, cluster)
+    if limit < low:
+        raise FitError(f"{where}, and {n} x {low + 1} > {RAM_DEPTH} words even at "
+                       f"the array's lowest precision, {low} bits: "
                        f"{_what_would(shape, array, cluster)}")
     room = f"{where}, which leave room for pmax {capacity} ({n} x {capacity + 1} <= " \
            f"{RAM_DEPTH} words)" if pmax is None else f"pmax {pmax} as given"
@@ -173,7 +181,9 @@ def choose_config(shape: tuple[int, int], *, array=DEFAULT.array, cluster=DEFAUL
         pmax = capacity if not auto_schedule else max(p, min(DEFAULT.pmax, capacity))
         if pmax != DEFAULT.pmax:
             chosen.append("pmax")
-    levels = arithmetic_schedule(max(p, MIN_PRECISION))
+    # The levels start at the array's lowest precision (a shorter pass would end before its
+    # decision cycle), however few bits the map needs.
+    levels = arithmetic_schedule(max(p, low), minimum=low)
     chosen.append("schedule")
     config = make(pmax, levels)
     return Choice(config, tuple(chosen),
