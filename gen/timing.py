@@ -48,8 +48,8 @@ from hdl.emit import CLUSTER_MODULE, design_verilog
 from hdl.params import CLOCK_MHZ, HarmonicConfig
 
 __all__ = ["FAMILIES", "DESIGN_SIZES", "DESIGN_FLOWS", "ROUTERS", "PLACERS", "ToolNotFoundError",
-           "TimingError", "synth_script", "find_tool", "silent_failure", "critical_path",
-           "estimate_fmax", "design_timing", "design_table", "format_table", "main"]
+           "TimingError", "synth_script", "find_tool", "silent_failure", "estimate_fmax",
+           "design_timing", "design_table", "format_table", "main"]
 
 #: Per family: Yosys synthesis command, nextpnr tool, default device option and package, and
 #: default placer (:data:`PLACERS`; the static placer ran for more than 10 minutes on a 12-bit
@@ -289,8 +289,7 @@ def estimate_fmax(verilog_path, top: str, *, family: str = "ecp5", seeds=(1, 2, 
         ``density`` (the options, ``None`` where nextpnr's default), ``utilization``
         (nextpnr's cell counts of the first seed that routed), ``ram_output_registers`` (the
         counts of the packing, ``None`` when not done), ``node_parts`` and ``floorplan``
-        (``grid`` and the
-        ``rams`` given a site, ``None`` when not asked).
+        (``grid`` and the ``rams`` given a site, ``None`` when not asked).
 
     Raises
     ------

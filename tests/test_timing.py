@@ -13,6 +13,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from gen import timing
+from gen.slack import critical_path
 from gen.timing import ToolNotFoundError, estimate_fmax, find_tool
 from hdl.border import border_rams
 from hdl.emit import CLUSTER_MODULE, cluster_verilog
@@ -151,11 +152,11 @@ def test_critical_path_is_the_slowest_internal_path():
         ]},
         {"from": clk, "to": clk, "path": [_step("routing", "a", "b", 1.0)]},
     ]}
-    cp = timing.critical_path(report)
+    cp = critical_path(report)
     assert (cp["start"], cp["end"]) == ("ctl_state.Q", "ram_addr.DI")
     assert cp["delay_ns"] == 4.0 and cp["routing_ns"] == 3.0 and cp["logic_levels"] == 1
     assert cp["sources"] == ["hdl/control.py:12", "hdl/counters.py:80"]
-    assert timing.critical_path({"critical_paths": []}) is None
+    assert critical_path({"critical_paths": []}) is None
 
 
 def test_design_sizes_fit_the_85f_rams():
