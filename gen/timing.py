@@ -68,7 +68,7 @@ FAMILIES = {
 #: LFE5U-85F (208 DP16KD, 83,640 LUT4): 10x12 = 120 clusters, 132 DP16KD, 53,196 LUT4 (63 %)
 #: and 42,219 FF in nextpnr's count (main, December 2026). It is not the largest array that
 #: fits by count: 45x72 (15x12 clusters) takes 194 DP16KD and 78,335 LUT4 (94 %) after
-#: packing, 68,531 FF (``--pack-only``, December 25), about 415 LUT4 a cluster more, so 48x72
+#: packing, 68,531 FF (``--pack-only``, December 25): about 415 LUT4 per cluster, so 48x72
 #: would be about 99 % (not synthesised). Neither was placed: at 63 % the large size already
 #: misses 150 MHz (``docs/architecture.md``). ``medium`` is the ULX3S board's default
 #: (``docs/board.md``); it was the largest array the PyPI nextpnr routed here until the large
